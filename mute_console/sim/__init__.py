@@ -1,0 +1,1 @@
+"""Digital-twin runtime: shared state, clock, agents, recording, replay (no rclpy, no viser)."""

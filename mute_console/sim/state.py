@@ -1,0 +1,282 @@
+"""The twin's one shared state, with change notifications.
+
+Everything live about a running voyage lives in one :class:`TwinState`: the
+scenario, the voyage constraints, the active plan, the simulation clock, the
+ship, the whales and the replan status. The simulation core writes it; the
+ROS 2 bridge and the operator console are thin adapters that read it,
+subscribe to its topics, and write requests back (new constraints, a replan
+request, an external ship fix, whale detections). It never imports rclpy or
+viser.
+
+Subscribers get ``callback(topic, value)`` after every ``set_*`` on that
+topic, in the writer's thread, outside the lock; a callback that raises is
+logged and does not stop the others. Values are immutable snapshots.
+
+Units: positions UTM 10N (m), lat/lon (deg), times s from departure, speeds
+kn, levels dB re 1 uPa, SEL dB re 1 uPa^2 h.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mute_console.errors import MuteError
+
+log = logging.getLogger(__name__)
+
+Topic = Literal["scenario", "constraints", "plan", "clock", "ship", "whales", "replan", "notice"]
+TOPICS: tuple[Topic, ...] = ("scenario", "constraints", "plan", "clock", "ship", "whales", "replan", "notice")
+"""What a subscriber can listen to; the value passed is the matching attribute of :class:`TwinState`."""
+
+Callback = Callable[[str, Any], None]
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """The voyage constraints an operator (GUI or ROS parameter) may change: ETA (h), speed bounds (kn)."""
+
+    eta_h: float
+    speed_min_kn: float
+    speed_max_kn: float
+
+    def problems(self) -> list[str]:
+        """Why these constraints are invalid on their own (empty if fine); feasibility is the planner's."""
+        out: list[str] = []
+        for name in ("eta_h", "speed_min_kn", "speed_max_kn"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v)):
+                out.append(f"{name} must be a finite number, got {v!r}")
+        if out:
+            return out
+        if not 0.0 < self.eta_h < 100.0:
+            out.append(f"eta_h must be in (0, 100) h, got {self.eta_h:g}")
+        if self.speed_min_kn < 0.0:
+            out.append(f"speed_min_kn must be >= 0 kn, got {self.speed_min_kn:g}")
+        if self.speed_max_kn > 40.0:
+            out.append(f"speed_max_kn must be <= 40 kn, got {self.speed_max_kn:g}")
+        if self.speed_max_kn <= self.speed_min_kn:
+            out.append(
+                f"speed_max_kn ({self.speed_max_kn:g}) must be above speed_min_kn ({self.speed_min_kn:g})"
+            )
+        return out
+
+
+@dataclass(frozen=True)
+class ShipState:
+    """The ship at one instant."""
+
+    t_s: float
+    x_m: float
+    y_m: float
+    lat: float
+    lon: float
+    heading_deg: float
+    """Course over ground, clockwise from true north (deg)."""
+    speed_kn: float
+    source_band_db: NDArray[np.float64]
+    """Band source levels (dB re 1 uPa m), one per band of the TL field."""
+    source_level_db: float
+    """Broadband source level (dB re 1 uPa m)."""
+    external: bool = False
+    """True when the position came from an external fix (a real bridge system), not the plan."""
+
+
+@dataclass(frozen=True)
+class WhalesState:
+    """Every whale at one instant; arrays have one row per whale, in ``ids`` order."""
+
+    t_s: float
+    ids: tuple[str, ...]
+    xy_m: NDArray[np.float64]
+    """(n, 2) UTM 10N (m)."""
+    lat: NDArray[np.float64]
+    lon: NDArray[np.float64]
+    depth_m: NDArray[np.float64]
+    received_db: NDArray[np.float64]
+    """Broadband received level now (dB re 1 uPa), (n,)."""
+    received_band_db: NDArray[np.float64]
+    """Band received levels now (dB re 1 uPa), (n, n_band)."""
+    cumulative_sel_db: NDArray[np.float64]
+    """SEL accumulated since departure (dB re 1 uPa^2 h), (n,)."""
+    detected: tuple[bool, ...] = ()
+    """Per whale, True if it came from a detection topic (passive acoustic monitoring), not the model."""
+
+    @property
+    def n(self) -> int:
+        return len(self.ids)
+
+
+@dataclass(frozen=True)
+class ReplanStatus:
+    """Planner state: ``idle``, ``running`` (``progress`` 0-1), ``done``, ``failed`` or ``cancelled``."""
+
+    state: Literal["idle", "running", "done", "failed", "cancelled"] = "idle"
+    progress: float = 0.0
+    message: str = ""
+    reason: str = ""
+    """What asked for the replan (``"eta_h changed"``, ``"service"``, ``"interval"``, ``"gui"``...)."""
+
+
+@dataclass(frozen=True)
+class Notice:
+    """A one-line message for the operator (``level`` ``info``, ``warning`` or ``error``)."""
+
+    level: Literal["info", "warning", "error"]
+    message: str
+
+
+@dataclass
+class _Slots:
+    scenario: Any = None
+    constraints: Constraints | None = None
+    plan: Any = None
+    clock: float = 0.0
+    ship: ShipState | None = None
+    whales: WhalesState | None = None
+    replan: ReplanStatus = field(default_factory=ReplanStatus)
+    notice: Notice | None = None
+
+
+class TwinState:
+    """Thread-safe shared state of one twin; see the module doc.
+
+    ``scenario`` is a :class:`~mute_console.scenario.Scenario`, ``plan`` a
+    :class:`~mute_console.planning.plan.Plan` (typed ``Any`` here so this
+    module imports nothing heavy).
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.RLock()
+        self._slots = _Slots()
+        self._subscribers: dict[str, list[Callback]] = {t: [] for t in TOPICS}
+        self._replan_requests: list[str] = []
+
+    # ------------------------------------------------------------ reading
+    @property
+    def scenario(self) -> Any:
+        return self._slots.scenario
+
+    @property
+    def constraints(self) -> Constraints | None:
+        return self._slots.constraints
+
+    @property
+    def plan(self) -> Any:
+        return self._slots.plan
+
+    @property
+    def clock(self) -> float:
+        """Simulation time (s from departure)."""
+        return self._slots.clock
+
+    @property
+    def ship(self) -> ShipState | None:
+        return self._slots.ship
+
+    @property
+    def whales(self) -> WhalesState | None:
+        return self._slots.whales
+
+    @property
+    def replan(self) -> ReplanStatus:
+        return self._slots.replan
+
+    @property
+    def notice(self) -> Notice | None:
+        return self._slots.notice
+
+    # ---------------------------------------------------- subscriptions
+    def subscribe(self, topic: str, callback: Callback) -> Callable[[], None]:
+        """Call ``callback(topic, value)`` after each change of ``topic``; returns an unsubscribe function."""
+        if topic not in self._subscribers:
+            raise MuteError(f"unknown state topic {topic!r}; choose one of {', '.join(TOPICS)}")
+        with self._lock:
+            self._subscribers[topic].append(callback)
+
+        def unsubscribe() -> None:
+            with self._lock:
+                if callback in self._subscribers[topic]:
+                    self._subscribers[topic].remove(callback)
+
+        return unsubscribe
+
+    def _set(self, topic: str, value: Any) -> None:
+        with self._lock:
+            setattr(self._slots, topic, value)
+            callbacks = list(self._subscribers[topic])
+        for cb in callbacks:
+            try:
+                cb(topic, value)
+            except Exception:  # a broken adapter must not stop the simulation
+                log.exception("state subscriber for %r failed", topic)
+
+    # ------------------------------------------------------------ writing
+    def set_scenario(self, scenario: Any) -> None:
+        """A new scenario; also resets the constraints to the scenario's own."""
+        self._set("scenario", scenario)
+        self._set(
+            "constraints",
+            Constraints(
+                eta_h=float(scenario.voyage.eta_h),
+                speed_min_kn=float(scenario.ship.speed_min_kn),
+                speed_max_kn=float(scenario.ship.speed_max_kn),
+            ),
+        )
+
+    def set_constraints(self, constraints: Constraints | None = None, **changes: float) -> Constraints:
+        """Validate and apply new constraints (whole, or some fields changed); a bad value raises MuteError.
+
+        Nothing changes when the new constraints are invalid.
+        """
+        with self._lock:
+            base = constraints or self._slots.constraints
+            if base is None:
+                raise MuteError("no scenario loaded: constraints are not set yet")
+            unknown = set(changes) - {"eta_h", "speed_min_kn", "speed_max_kn"}
+            if unknown:
+                raise MuteError(f"unknown constraint {sorted(unknown)[0]!r}")
+            new = replace(base, **{k: float(v) for k, v in changes.items()})
+            problems = new.problems()
+            if problems:
+                raise MuteError("; ".join(problems))
+        self._set("constraints", new)
+        return new
+
+    def set_plan(self, plan: Any) -> None:
+        self._set("plan", plan)
+
+    def set_clock(self, t_s: float) -> None:
+        self._set("clock", float(t_s))
+
+    def set_ship(self, ship: ShipState) -> None:
+        self._set("ship", ship)
+
+    def set_whales(self, whales: WhalesState) -> None:
+        self._set("whales", whales)
+
+    def set_replan(self, status: ReplanStatus) -> None:
+        self._set("replan", status)
+
+    def notify(self, level: Literal["info", "warning", "error"], message: str) -> None:
+        """Tell the operator something (one line)."""
+        self._set("notice", Notice(level, message))
+
+    # ---------------------------------------------------- replan requests
+    def request_replan(self, reason: str) -> None:
+        """Ask the optimisation agent to replan (it drains requests with :meth:`take_replan_requests`)."""
+        with self._lock:
+            self._replan_requests.append(reason)
+
+    def take_replan_requests(self) -> list[str]:
+        """The pending replan reasons, oldest first; clears them."""
+        with self._lock:
+            out, self._replan_requests = self._replan_requests, []
+        return out

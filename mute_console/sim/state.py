@@ -126,6 +126,29 @@ class ReplanStatus:
 
 
 @dataclass(frozen=True)
+class ShipFix:
+    """An external position of the ship (a real bridge system's GNSS): drives the ship agent."""
+
+    lat: float
+    lon: float
+    heading_deg: float | None = None
+    speed_kn: float | None = None
+    t_s: float | None = None
+    """Simulation time of the fix (s); None = now."""
+
+
+@dataclass(frozen=True)
+class WhaleDetection:
+    """One whale reported by a passive acoustic monitoring system; ``whale_id`` adds or updates a whale."""
+
+    whale_id: str
+    lat: float
+    lon: float
+    depth_m: float = 5.0
+    t_s: float | None = None
+
+
+@dataclass(frozen=True)
 class Notice:
     """A one-line message for the operator (``level`` ``info``, ``warning`` or ``error``)."""
 
@@ -158,6 +181,8 @@ class TwinState:
         self._slots = _Slots()
         self._subscribers: dict[str, list[Callback]] = {t: [] for t in TOPICS}
         self._replan_requests: list[str] = []
+        self._ship_fixes: list[ShipFix] = []
+        self._detections: list[WhaleDetection] = []
 
     # ------------------------------------------------------------ reading
     @property
@@ -279,4 +304,27 @@ class TwinState:
         """The pending replan reasons, oldest first; clears them."""
         with self._lock:
             out, self._replan_requests = self._replan_requests, []
+        return out
+
+    # ------------------------------------------------------ external inputs
+    def submit_ship_fix(self, fix: ShipFix) -> None:
+        """Queue an external ship fix for the ship agent (drained by :meth:`take_ship_fixes`)."""
+        with self._lock:
+            self._ship_fixes.append(fix)
+
+    def take_ship_fixes(self) -> list[ShipFix]:
+        """Pending external ship fixes, oldest first; clears them."""
+        with self._lock:
+            out, self._ship_fixes = self._ship_fixes, []
+        return out
+
+    def submit_detection(self, detection: WhaleDetection) -> None:
+        """Queue a whale detection for the whale agent (drained by :meth:`take_detections`)."""
+        with self._lock:
+            self._detections.append(detection)
+
+    def take_detections(self) -> list[WhaleDetection]:
+        """Pending whale detections, oldest first; clears them."""
+        with self._lock:
+            out, self._detections = self._detections, []
         return out

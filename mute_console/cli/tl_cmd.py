@@ -6,6 +6,8 @@ succeeded, 1 if any was recorded as failed (the table still records it), 2 on
 a usage or input error. ``mute tl query`` exits 0, or 2 on bad input (receiver on
 land, ship or receiver off the table, no table). ``mute tl validate`` exits 0 when
 every accuracy/throughput target holds, 1 when one fails, 2 on bad input (no table).
+``mute tl map`` exits 0 after writing the figure, or 2 on bad input (ship on land or off
+the table, unknown band, no table).
 
 Each action has its own ``_add_<action>(actions)`` that adds the subparser and
 sets ``func``; more actions (query, validate, map) plug in the same way.
@@ -16,9 +18,12 @@ from __future__ import annotations
 import argparse
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from mute_console.cli._output import add_json_flag, print_json
+from mute_console.cli._output import add_json_flag, add_tl_flags, print_json
+
+if TYPE_CHECKING:
+    from mute_console.acoustics.tl_field import TransmissionLossField
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -28,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     _add_precompute(actions)
     _add_query(actions)
     _add_validate(actions)
+    _add_map(actions)
 
 
 # ------------------------------------------------------------------ precompute
@@ -315,3 +321,161 @@ def _validate(args: argparse.Namespace) -> int:
     for name, ok in report["targets"].items():
         print(f"  {'ok  ' if ok else 'FAIL'} {name}")
     return code
+
+
+# ------------------------------------------------------------------------- map
+def _band_arg(text: str) -> float | None:
+    """``--band``: ``broadband`` (None) or a nominal band centre in Hz."""
+    from mute_console.errors import MuteError
+
+    if text.strip().lower() == "broadband":
+        return None
+    try:
+        value = float(text.strip().lower().removesuffix("hz"))
+    except ValueError:
+        raise MuteError(
+            f"--band must be a band centre in Hz (e.g. 1000) or 'broadband', got {text!r}"
+        ) from None
+    return value
+
+
+def _add_map(actions: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    from mute_console.paths import ASSETS_DIR
+
+    default_table = ASSETS_DIR / "tl_table.nc"
+    p = actions.add_parser(
+        "map",
+        help="map of band TL or received level around a ship (the paper's TL contour figure)",
+        description="Band TL or the ship's received level (broadband: JOMOPANS-ECHO band source levels "
+        "minus TL, power-summed) on a regular UTM grid around a ship position at one receiver depth, "
+        "drawn as filled contours over the coastline, the lane corridor and range rings. Land is "
+        "masked (grey); receivers deeper than the seabed sit on the seabed (or are masked with "
+        "--below-seabed mask); cells the TL table has no field for (behind land, beyond its radius) "
+        "are hatched.",
+    )
+    p.add_argument(
+        "--source", type=float, nargs=2, metavar=("LAT", "LON"), required=True, help="ship position"
+    )
+    p.add_argument("--depth", type=float, required=True, metavar="Z", help="receiver depth (m)")
+    p.add_argument(
+        "--band",
+        default="broadband",
+        metavar="HZ",
+        help="nominal band centre (Hz), or 'broadband' for the broadband received level (broadband)",
+    )
+    p.add_argument(
+        "--quantity",
+        choices=("tl", "rl"),
+        default=None,
+        help="tl: TL (dB); rl: received level, SL - TL (dB re 1 uPa). Default: tl for a band, rl for "
+        "broadband (broadband tl = broadband SL - broadband RL)",
+    )
+    p.add_argument("--out", type=Path, required=True, help="output figure (PNG)")
+    p.add_argument("--radius-km", type=float, default=30.0, help="map radius around the ship (km; 30)")
+    p.add_argument(
+        "--resolution-m",
+        type=float,
+        default=200.0,
+        help="receiver grid spacing (m; 200, the bathymetry cell)",
+    )
+    p.add_argument(
+        "--below-seabed",
+        choices=("seabed", "mask"),
+        default="seabed",
+        help="receivers deeper than the water: put them on the seabed (seabed) or mask them",
+    )
+    p.add_argument("--step-db", type=float, default=5.0, help="filled-contour step (dB; 5); lines every 2x")
+    p.add_argument("--dpi", type=int, default=150, help="figure resolution (150)")
+    add_tl_flags(p)
+    p.add_argument(
+        "--table",
+        dest="tl_table",
+        default=None,
+        help=f"same as --tl-table, as in `mute tl query` ({default_table})",
+    )
+    p.add_argument("--ship-class", default="other", help="JOMOPANS-ECHO ship class (other)")
+    p.add_argument("--speed-kn", type=float, default=12.7, help="ship speed through water (kn; 12.7)")
+    p.add_argument("--length-ft", type=float, default=684.97, help="ship length (ft; 684.97)")
+    add_json_flag(p)
+    p.set_defaults(func=_map)
+
+
+def _map_field(args: argparse.Namespace) -> tuple[TransmissionLossField, str]:
+    """The TL field of ``--tl``/``--tl-table`` and its label; a stale table is loaded with a warning."""
+    from mute_console.acoustics.tl_field import field_by_name
+    from mute_console.acoustics.tl_table.settings import DEFAULT_TL_SETTINGS
+    from mute_console.acoustics.tl_table.store import DEFAULT_TABLE_PATH
+
+    path = Path(args.tl_table) if args.tl_table else DEFAULT_TABLE_PATH
+    if args.tl == "analytic" or (args.tl == "auto" and not path.is_file()):
+        field = field_by_name(args.tl, DEFAULT_TL_SETTINGS.source_depth_m, path)
+        return field, field.name
+    # As `mute tl query`: a stale table still maps, with a warning (field_by_name would refuse it).
+    from mute_console.acoustics.tl_table.surrogate import surrogate_from_file
+
+    field = surrogate_from_file(path, on_stale="warn")
+    return field, f"{field.name} ({path.name})"
+
+
+def _map(args: argparse.Namespace) -> int:
+    import sys
+    import warnings
+
+    from mute_console.acoustics.source_levels.ship import Ship
+    from mute_console.data.environment import load_environment
+    from mute_console.errors import MuteError
+    from mute_console.plots.tl_map import compute_tl_map, render_tl_map
+
+    band_hz = _band_arg(args.band)
+    lat, lon = args.source
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise MuteError(f"--source must be LAT LON in degrees, got {lat:g} {lon:g}")
+    if not (args.step_db > 0 and args.dpi > 0):
+        raise MuteError("need --step-db > 0 and --dpi > 0")
+    ship = Ship.validated(
+        labels={"ship_class": "--ship-class", "speed_kn": "--speed-kn", "length_m": "--length-ft"},
+        ship_class=args.ship_class,
+        speed_kn=args.speed_kn,
+        length_ft=args.length_ft,
+    )
+    env = load_environment()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        field, label = _map_field(args)
+    for w in caught:
+        print(f"warning: {str(w.message).splitlines()[0]}", file=sys.stderr)
+    tl_map = compute_tl_map(
+        env,
+        field,
+        lat,
+        lon,
+        args.depth,
+        band_hz=band_hz,
+        quantity=args.quantity,
+        ship=ship,
+        radius_m=args.radius_km * 1000.0,
+        resolution_m=args.resolution_m,
+        below_seabed=args.below_seabed,
+        field_label=label,
+        max_ship_offset_m=QUERY_MAX_SHIP_OFFSET_M,
+    )
+    for note in tl_map.notes:
+        print(f"warning: {note}", file=sys.stderr)
+    out = render_tl_map(env, tl_map, args.out, step_db=args.step_db, dpi=args.dpi)
+    summary = {**tl_map.summary(), "out": str(out)}
+    if args.json:
+        print_json(summary)
+        return 0
+    g, st = summary["grid"], summary["stats_db"]
+    cells = g["cells"]
+    print(
+        f"wrote {out}: {tl_map.quantity_label} at {tl_map.depth_m:g} m ({tl_map.field_name}), "
+        f"{g['nx']}x{g['ny']} cells of {g['resolution_m']:g} m: {cells['valid']} mapped, "
+        f"{cells['land']} land, {cells['no_field']} no field, {cells['shallow']} masked shallow"
+    )
+    if st["min"] is not None:
+        print(
+            f"  {tl_map.units}: min {st['min']:.1f}, p5 {st['p5']:.1f}, median {st['p50']:.1f}, "
+            f"p95 {st['p95']:.1f}, max {st['max']:.1f}"
+        )
+    return 0

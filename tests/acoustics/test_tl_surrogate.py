@@ -9,31 +9,18 @@ import numpy as np
 import pytest
 
 from mute_console.acoustics.tl_field import TransmissionLossField
-from mute_console.acoustics.tl_table import TLTable, TLTableSettings, load_tl_table, precompute
+from mute_console.acoustics.tl_table import TLTable, load_tl_table
 from mute_console.acoustics.tl_table.geometry import END_LAND
 from mute_console.acoustics.tl_table.surrogate import GriddedSurrogate, surrogate_from_file
 from mute_console.cli.main import main as cli_main
 from mute_console.data.environment import load_environment
 from mute_console.data.geo import utm_to_latlon
 
-# Three sources 2 km apart from the Vancouver berth: short radials, many end on land.
-SMALL = TLTableSettings(
-    spacing_km=2.0,
-    max_sources=3,
-    bands_hz=(125.0, 1000.0),
-    n_radials=8,
-    radius_km=4.0,
-    range_max_step_m=250.0,
-    depths_m=(5.0, 20.0, 50.0),
-    model="analytic",
-)
-
 
 @pytest.fixture(scope="module")
-def table_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("tl") / "small.nc"
-    precompute(SMALL, out, workers=1, progress=False)
-    return out
+def table_path(small_tl_table_path: Path) -> Path:
+    """The small analytic table of ``conftest.py``: three sources 2 km apart from the Vancouver berth."""
+    return small_tl_table_path
 
 
 @pytest.fixture(scope="module")
@@ -198,3 +185,31 @@ def test_cli_query_bad_input(table_path: Path, table: TLTable, capsys: pytest.Ca
         assert captured.out == ""
         lines = captured.err.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("error: ") and words in lines[0]
+
+
+def test_cap_never_leaks_into_water(table: TLTable, surrogate: GriddedSurrogate) -> None:
+    """A source that hears nothing drops out of the blend instead of averaging the cap in."""
+    a, b = table.source_xy[0], table.source_xy[1]
+    ship = a + 0.3 * (b - a)
+    rcv = ship + np.array([0.0, 300.0])
+    deaf = GriddedSurrogate(table)
+    deaf._tl[1] = deaf.cap_db  # source 1 behind land in every direction
+    alone = GriddedSurrogate(table, n_nearest=1)  # source 0 is the nearest
+    np.testing.assert_allclose(deaf.tl_db(ship, rcv, 10.0), alone.tl_db(ship, rcv, 10.0), atol=1e-9)
+    assert np.all(deaf.tl_db(ship, rcv, 10.0) < 150.0)
+
+
+def test_near_ship_uses_the_field_translated_to_the_ship(
+    table: TLTable, surrogate: GriddedSurrogate
+) -> None:
+    """A receiver much closer to the ship than the ship is to a source reads that source's field at
+    the ship-receiver range and bearing (not the source-receiver one)."""
+    a, b = table.source_xy[0], table.source_xy[1]
+    ship = a + 0.4 * (b - a)
+    offset = np.array([0.0, 100.0])  # 100 m north of the ship: translated for both sources
+    near = surrogate.nearest_sources(ship)
+    expected = sum(
+        w * surrogate.tl_db(table.source_xy[i], table.source_xy[i] + offset, 10.0)
+        for i, w in zip(near.index, near.weight, strict=True)
+    )
+    np.testing.assert_allclose(surrogate.tl_db(ship, ship + offset, 10.0), expected, atol=1e-9)

@@ -4,37 +4,50 @@
 (ship, receiver) pair:
 
 1. **Sources.** The ``k`` (default 2) table sources nearest to the *ship*
-   (horizontal distance ``d_k``; failed sources are left out).
-2. **Per-source lookup.** From source ``k`` to the receiver: horizontal range
-   ``r_k`` and grid bearing ``b_k`` (UTM grid north, clockwise, as the
-   radials), then trilinear interpolation of that source's grid in
-   bearing (linear, periodic over 360 deg), log range (linear in
-   ``ln r``; ranges below the first receiver range are clamped to it) and
-   receiver depth (linear; clamped to the table's depth span).
-3. **Range correction.** Each source's TL is moved from ``r_k`` to the
-   ship-receiver range ``r_s`` with a 15 log10 spreading term (practical
-   spreading, between spherical and cylindrical):
-   ``TL_k + 15 log10(max(r_s, r0) / max(r_k, r0))`` with ``r0`` the first
-   table range. A ship between two sources is so treated consistently: both
-   sources describe the same ship-receiver distance.
-4. **Blend.** Inverse-distance weights ``w_k ~ 1 / d_k`` (a ship within
-   1 m of a source takes that source alone), averaged in dB.
+   (horizontal distance ``d_k``; failed sources are left out), with
+   inverse-distance weights ``w_k ~ 1 / d_k`` (a ship within 1 m of a source
+   takes that source alone).
+2. **Per-source lookup**, two ways, each a trilinear interpolation of that
+   source's grid in bearing (linear, periodic over 360 deg), log range
+   (ranges below the first receiver range are clamped to it) and receiver
+   depth (clamped to the table's depth span):
+
+   * *far* (geometric): the receiver's own cell seen from the source, at
+     range ``r_k`` and grid bearing ``b_k`` (UTM grid north, clockwise, as
+     the radials), moved to the ship-receiver range ``r_s`` with a 15 log10
+     spreading term ``TL_k + 15 log10(max(r_s, r0) / max(r_k, r0))``
+     (``r0`` the first table range). Right where the bathymetry and land
+     between ship and receiver matter.
+   * *near* (translated): the source's field moved to the ship, i.e. the
+     source's TL at the ship-receiver range and bearing. Right where the
+     receiver is closer to the ship than a few ship-source distances, where
+     the geometric lookup would read the source's field at the wrong range.
+
+   The source's answer blends linearly from *near* at ``r_s <= d_k / 2`` to
+   *far* at ``r_s >= 2 d_k``.
+3. **Water-only interpolation.** Cells with no sound (land, beyond a radial's
+   end, zero field: the *cap*) get no interpolation weight and the others
+   are renormalised, and a source whose lookup falls entirely on cap cells
+   drops out of the source blend, so a cap never leaks into a water value
+   (blending 80 dB with a 200 dB cap would say 140 dB). A receiver beyond
+   the radial end of both bracketing bearings of every source, or beyond
+   the table radius, gets the cap.
+4. **Blend.** The sources' TL averaged in dB with the weights ``w_k`` times
+   their water fraction.
 
 No-water and no-field cells (done once, at construction):
 
 * +inf (water, zero field) and cells beyond a radial's end (land, grid edge
   or radius) become the *cap* ``cap_db``: by default
   ``max(200 dB, the table's largest finite TL)``, so sound does not pass
-  through land. A receiver farther than the radial end of both bracketing
-  bearings gets the cap exactly (not a blend of cap and water); so does a
-  receiver beyond the table radius.
+  through land.
 * NaN below the seabed (a receiver depth deeper than the water at that
   range) takes the TL of the deepest valid depth at that (bearing, band,
   range), so a whale "on the bottom" hears what the deepest water receiver
   hears; a range with no valid depth at all (water shallower than the
   shallowest receiver) gets the cap.
 
-After blending and correcting, TL is clipped to the cap. Everything is
+TL is clipped to the cap. Everything is
 vectorised over pairs (chunks of :attr:`GriddedSurrogate.chunk` pairs); the
 whole table is decoded once, float32 ``[source, bearing, depth, range, band]``
 (about 450 MB for the default table).
@@ -58,6 +71,13 @@ DEFAULT_CAP_DB = 200.0
 
 SPREADING_DB_PER_DECADE = 15.0
 """Spreading coefficient of the range correction (dB per decade of range)."""
+
+_MIN_WATER_WEIGHT = 1e-6
+"""Interpolation weight on water cells below which a lookup answers the cap."""
+
+_NEAR_START, _NEAR_END = 0.5, 2.0
+"""Ship-receiver range, in units of the ship-source distance, over which a source's answer blends
+from its field translated to the ship (near) to the receiver's own cell seen from the source (far)."""
 
 _SAME_POSITION_M = 1.0
 """A ship closer than this to a table source uses that source alone."""
@@ -179,14 +199,59 @@ class GriddedSurrogate:
             out[sl] = self._tl_block(src[sl], rcv[sl], z[sl])
         return out.reshape((*shape, self.bands.index.size))
 
+    def _lookup(
+        self,
+        s: NDArray[np.int64],
+        r: NDArray[np.float64],
+        bearing_deg: NDArray[np.float64],
+        depth: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Masked trilinear lookup of rows ``s`` at (range m, bearing deg, depth bracket).
+
+        Returns TL ``[n, band]`` and the interpolation weight that fell on water cells
+        (``[n, band]``, 0-1): cap cells (land, beyond a radial's end, zero field) get no weight and
+        the others are renormalised, so a cap never leaks into a water value. Where no weight is
+        left (or the receiver is beyond both bracketing radials' ends) the TL is the cap.
+        """
+        n, nf = s.size, self.bands.index.size
+        nb, nr = self.bearings_deg.size, self.ranges_m.size
+        iz, iz1, wz = depth
+        u = bearing_deg / (360.0 / nb)
+        ib = np.floor(u).astype(np.int64) % nb
+        wb = u - np.floor(u)
+        ib1 = (ib + 1) % nb
+        lr = np.log(np.clip(r, self.ranges_m[0], self.ranges_m[-1]))
+        ir = np.clip(np.searchsorted(self._log_r, lr, side="right") - 1, 0, max(nr - 2, 0))
+        ir1 = np.minimum(ir + 1, nr - 1)
+        wr = np.where(ir1 > ir, (lr - self._log_r[ir]) / (self._log_r[ir1] - self._log_r[ir] + 1e-300), 0.0)
+        acc = np.zeros((n, nf))
+        wsum = np.zeros((n, nf))
+        for jb, fb in ((ib, 1.0 - wb), (ib1, wb)):
+            for jz, fz in ((iz, 1.0 - wz), (iz1, wz)):
+                for jr, fr in ((ir, 1.0 - wr), (ir1, wr)):
+                    corner = self._tl[s, jb, jz, jr]
+                    f = (fb * fz * fr)[:, None] * (corner < self.cap_db)
+                    acc += f * corner
+                    wsum += f
+        ends = self.radial_end_m[s]
+        rows = np.arange(n)
+        beyond = (r > ends[rows, ib] + 1e-3) & (r > ends[rows, ib1] + 1e-3)
+        beyond |= r > self.ranges_m[-1] + 1e-3
+        wsum[beyond] = 0.0
+        ok = wsum > _MIN_WATER_WEIGHT
+        tl = np.where(ok, acc / np.where(ok, wsum, 1.0), self.cap_db)
+        return tl, np.where(ok, wsum, 0.0)
+
     def _tl_block(
         self, ship: NDArray[np.float64], rcv: NDArray[np.float64], z: NDArray[np.float64]
     ) -> NDArray[np.float64]:
-        n = ship.shape[0]
+        n, nf = ship.shape[0], self.bands.index.size
         near = self.nearest_sources(ship)
         local = np.searchsorted(self.source_index, near.index)  # back to rows of self._tl
         r0 = self.ranges_m[0]
-        r_ship = np.linalg.norm(rcv - ship, axis=-1)
+        d_ship = rcv - ship
+        r_ship = np.hypot(d_ship[:, 0], d_ship[:, 1])
+        bearing_ship = np.degrees(np.arctan2(d_ship[:, 0], d_ship[:, 1])) % 360.0
         # depth: clamp, bracket, weight
         zc = np.clip(z, self.depths_m[0], self.depths_m[-1])
         nz = self.depths_m.size
@@ -195,37 +260,36 @@ class GriddedSurrogate:
         wz = np.where(
             iz1 > iz, (zc - self.depths_m[iz]) / (self.depths_m[iz1] - self.depths_m[iz] + 1e-300), 0.0
         )
-        nb, nr = self.bearings_deg.size, self.ranges_m.size
-        total = np.zeros((n, self.bands.index.size))
+        depth = (iz, iz1, wz)
+        acc = np.zeros((n, nf))
+        wsum = np.zeros((n, nf))
         for k in range(self.n_nearest):
             s = local[:, k]
             d = rcv - self.source_xy[s]
             r = np.hypot(d[:, 0], d[:, 1])
             bearing = np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 360.0
-            u = bearing / (360.0 / nb)
-            ib = np.floor(u).astype(np.int64) % nb
-            wb = u - np.floor(u)
-            ib1 = (ib + 1) % nb
-            lr = np.log(np.clip(r, r0, self.ranges_m[-1]))
-            ir = np.clip(np.searchsorted(self._log_r, lr, side="right") - 1, 0, max(nr - 2, 0))
-            ir1 = np.minimum(ir + 1, nr - 1)
-            wr = np.where(
-                ir1 > ir, (lr - self._log_r[ir]) / (self._log_r[ir1] - self._log_r[ir] + 1e-300), 0.0
-            )
-            tl = np.zeros((n, self.bands.index.size))
-            for jb, fb in ((ib, 1.0 - wb), (ib1, wb)):
-                for jz, fz in ((iz, 1.0 - wz), (iz1, wz)):
-                    for jr, fr in ((ir, 1.0 - wr), (ir1, wr)):
-                        f = fb * fz * fr
-                        tl += f[:, None] * self._tl[s, jb, jz, jr]
-            ends = self.radial_end_m[s]
-            beyond = (r > ends[np.arange(n), ib] + 1e-3) & (r > ends[np.arange(n), ib1] + 1e-3)
-            beyond |= r > self.ranges_m[-1] + 1e-3
-            tl[beyond] = self.cap_db
+            # far: the receiver's own cell seen from the source, moved to the ship's range
+            tl_geo, w_geo = self._lookup(s, r, bearing, depth)
             correction = SPREADING_DB_PER_DECADE * np.log10(np.maximum(r_ship, r0) / np.maximum(r, r0))
-            tl = np.where(tl >= self.cap_db, self.cap_db, tl + correction[:, None])
-            total += near.weight[:, k, None] * tl
-        return np.minimum(total, self.cap_db)
+            tl_geo = tl_geo + correction[:, None]
+            # near: the source's field translated to the ship (same range and bearing as ship->receiver)
+            tl_tr, w_tr = self._lookup(s, r_ship, bearing_ship, depth)
+            sep = near.distance_m[:, k]
+            a = np.clip((r_ship - _NEAR_START * sep) / ((_NEAR_END - _NEAR_START) * sep + 1e-9), 0.0, 1.0)
+            a = a[:, None]  # 0 = translated, 1 = geometric
+            w_src = (1.0 - a) * (w_tr > 0) + a * (w_geo > 0)
+            both = (w_tr > 0) & (w_geo > 0)
+            tl_k = np.where(
+                both,
+                (1.0 - a) * tl_tr + a * tl_geo,
+                np.where(w_geo > 0, tl_geo, np.where(w_tr > 0, tl_tr, self.cap_db)),
+            )
+            f = near.weight[:, k, None] * w_src
+            acc += f * np.where(f > 0, tl_k, 0.0)
+            wsum += f
+        ok = wsum > _MIN_WATER_WEIGHT
+        tl = np.where(ok, acc / np.where(ok, wsum, 1.0), self.cap_db)
+        return np.minimum(tl, self.cap_db)
 
 
 def surrogate_from_file(

@@ -199,9 +199,7 @@ def test_cap_never_leaks_into_water(table: TLTable, surrogate: GriddedSurrogate)
     assert np.all(deaf.tl_db(ship, rcv, 10.0) < 150.0)
 
 
-def test_near_ship_uses_the_field_translated_to_the_ship(
-    table: TLTable, surrogate: GriddedSurrogate
-) -> None:
+def test_near_ship_uses_the_field_translated_to_the_ship(table: TLTable, surrogate: GriddedSurrogate) -> None:
     """A receiver much closer to the ship than the ship is to a source reads that source's field at
     the ship-receiver range and bearing (not the source-receiver one)."""
     a, b = table.source_xy[0], table.source_xy[1]

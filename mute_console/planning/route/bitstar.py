@@ -47,6 +47,7 @@ with the environment's own ``navigable_xy`` and corridor polygon.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -76,6 +77,8 @@ DEFAULT_RESOLUTION_M = 50.0
 """Spacing (m) of the validity samples along a motion (the bathymetry cells are 200 m)."""
 DEFAULT_MARGIN_M = 2000.0
 """Margin (m) added around the corridor's bounding box for the SE(2) bounds."""
+log = logging.getLogger(__name__)
+
 DEFAULT_SECTION_NM = 30.0
 """Longest BIT* section along the guide line (NM)."""
 DEFAULT_WINDOW_M = 8_000.0
@@ -86,6 +89,8 @@ DEFAULT_NARROW_PAD_M = 1000.0
 """Guide-following pieces extend this far (m) beyond each narrow passage."""
 MIN_SECTION_S = 0.5
 """Time (s) kept back for each later BIT* section, and the least any section gets."""
+RETRY_SECTION_S = 5.0
+"""Extra time (s) a section that found no exact route in its share of the budget gets, once."""
 DEFAULT_SHORTCUT_WINDOW = 12
 """Shortcuts try to skip at most this many vertices at a time."""
 
@@ -605,6 +610,16 @@ def plan_route(
             a, b, sec_region, cost_raster, length_weight, _section_bounds(a, b, sec_region, margin_m),
             origin, deadline, seed, batches, samples_per_batch, resolution_m,
         )  # fmt: skip
+        if not sol.exact:  # a loaded machine can starve a late section: one retry with its own time
+            log.warning(
+                "BIT* section %d had no exact route after %.1f s; retrying with %.0f s more",
+                k_sec, sol.solve_s, RETRY_SECTION_S,
+            )  # fmt: skip
+            sol = _solve_bitstar(
+                a, b, sec_region, cost_raster, length_weight, _section_bounds(a, b, sec_region, margin_m),
+                origin, time.perf_counter() + RETRY_SECTION_S, seed, batches, samples_per_batch,
+                resolution_m,
+            )  # fmt: skip
         solves.append(sol)
         if not sol.exact:
             where = (

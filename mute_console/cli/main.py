@@ -24,6 +24,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "mute_console.cli.report_cmd",
     "mute_console.cli.whales_cmd",
     "mute_console.cli.tl_cmd",
+    "mute_console.cli.simulate_cmd",
+    "mute_console.cli.replay_cmd",
 )
 
 

@@ -1,0 +1,232 @@
+"""``mute simulate``: run a whole voyage in the headless digital twin and report the whales' SEL.
+
+Loads the scenario and its plan (``--plan plan.json`` from ``mute plan --out``,
+or plans first), then runs the simulation as fast as it can (or paced with
+``--real-time-factor``), optionally recording every topic to MCAP
+(``--record``) and serving it over ROS 2 (``--ros``). Prints per-whale SEL and
+J_s against what the plan predicted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from mute_console.cli._output import add_json_flag, add_tl_flags, print_json
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    parser = sub.add_parser(
+        "simulate",
+        help="run a voyage in the headless digital twin (optionally recorded, optionally over ROS 2)",
+    )
+    parser.add_argument("--scenario", required=True, help="scenario YAML file")
+    parser.add_argument(
+        "--plan", default=None, help="plan.json written by `mute plan --out` (default: plan now)"
+    )
+    parser.add_argument(
+        "--optimizer", choices=("ga", "dp"), default=None, help="speed optimiser for planning and replans"
+    )
+    parser.add_argument(
+        "--record", default=None, metavar="OUT.mcap", help="record every topic to this MCAP file"
+    )
+    parser.add_argument("--ros", action="store_true", help="serve the twin over ROS 2 while it runs")
+    parser.add_argument(
+        "--real-time-factor", type=float, default=None, metavar="X",
+        help="pace the run at X simulated s per wall s (default: as fast as possible)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--step-s", type=float, default=None, help="step (s; default: the plan's sample interval)"
+    )
+    parser.add_argument(
+        "--replan-interval-s", type=float, default=None, help="also replan every this many simulated s"
+    )
+    parser.add_argument("--log", default=None, metavar="STEPS.csv", help="write the step log as CSV")
+    parser.add_argument("--no-progress", action="store_true", help="no optimiser progress bar on stderr")
+    add_tl_flags(parser)
+    add_json_flag(parser)
+    parser.set_defaults(func=_simulate)
+
+
+def _check_output_path(path: str, what: str) -> Path:
+    from mute_console.errors import MuteError
+
+    p = Path(path)
+    if p.is_dir():
+        raise MuteError(f"{what} {p} is a folder; give a file name")
+    if not p.parent.is_dir():
+        raise MuteError(f"{what}: folder {p.parent} does not exist")
+    return p
+
+
+def _recorder(state: Any, path: Path, metadata: dict[str, str]) -> Any:
+    from mute_console.errors import MuteError
+
+    try:
+        from mute_console.sim.recording import McapRecorder
+    except ImportError as exc:
+        raise MuteError(f"--record is not available: {exc}") from None
+    return McapRecorder(state, path, metadata=metadata)
+
+
+def _bridge(state: Any) -> Any:
+    from mute_console.errors import MuteError
+
+    try:
+        from mute_console.ros.bridge import RosBridge
+    except ImportError as exc:
+        raise MuteError(f"--ros is not available: {exc}") from None
+    return RosBridge(state)
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from mute_console.acoustics.tl_field import field_by_name
+    from mute_console.data.environment import load_environment
+    from mute_console.errors import MuteError
+    from mute_console.planning.plan import plan_scenario
+    from mute_console.scenario import load_scenario
+    from mute_console.scenario_checks import check_against_environment
+    from mute_console.sim.clock import check_real_time_factor
+    from mute_console.sim.plan_file import load_plan, planned_sel_db
+    from mute_console.sim.runner import Simulation
+    from mute_console.sim.state import Notice, TwinState
+
+    check_real_time_factor(args.real_time_factor)
+    if args.step_s is not None and not args.step_s > 0:
+        raise MuteError(f"--step-s must be > 0 s, got {args.step_s:g}")
+    if args.replan_interval_s is not None and not args.replan_interval_s > 0:
+        raise MuteError(f"--replan-interval-s must be > 0 s, got {args.replan_interval_s:g}")
+    record = _check_output_path(args.record, "--record") if args.record else None
+    log_path = _check_output_path(args.log, "--log") if args.log else None
+    if args.plan is not None and not Path(args.plan).is_file():
+        raise MuteError(f"plan file not found: {args.plan}")
+
+    scenario = load_scenario(args.scenario)
+    env = load_environment()
+    check_against_environment(scenario, env)
+    field = field_by_name(args.tl, scenario.environment.source_depth_m, args.tl_table)
+    warnings: list[str] = []
+
+    def warn(message: str) -> None:
+        warnings.append(message)
+        print(f"warning: {message}", file=sys.stderr)
+
+    t0 = time.perf_counter()
+    if args.plan is not None:
+        plan, doc = load_plan(args.plan, scenario, env, field)
+        predicted = planned_sel_db(doc) or {
+            f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)
+        }
+        plan_source = str(args.plan)
+        made_with = doc.get("propagation")
+        if made_with is not None and made_with != field.name:
+            warn(
+                f"{Path(args.plan).name} was planned with propagation {made_with!r}, "
+                f"simulating with {field.name!r}"
+            )
+        else:
+            here = {f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)}
+            off = [abs(here[k] - v) for k, v in predicted.items() if k in here]
+            if len(off) != len(here) or (off and max(off) > 0.01):
+                warn(
+                    f"{Path(args.plan).name}'s whales or models differ from this scenario's: "
+                    "SEL will not match"
+                )
+    else:
+        plan = plan_scenario(scenario, env, field, args.optimizer, progress=not args.no_progress)
+        predicted = {f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)}
+        plan_source = f"planned now ({plan.speed.method})"
+    plan_s = time.perf_counter() - t0
+
+    state = TwinState()
+    state.set_scenario(scenario)
+    notices: list[dict[str, str]] = []
+
+    def on_notice(_topic: str, notice: Notice) -> None:
+        notices.append({"level": notice.level, "message": notice.message})
+        if notice.level != "info":
+            print(f"{notice.level}: {notice.message}", file=sys.stderr)
+
+    state.subscribe("notice", on_notice)
+    metadata = {
+        "scenario": scenario.name,
+        "propagation": field.name,
+        "plan": plan_source,
+        "optimizer": args.optimizer or scenario.optimizer.speed_optimizer,
+    }
+    with contextlib.ExitStack() as stack:
+        if record is not None:
+            stack.enter_context(_recorder(state, record, metadata))
+        sim = Simulation(
+            state, scenario, env=env, field=field, plan=plan, step_s=args.step_s,
+            real_time_factor=args.real_time_factor, optimizer=args.optimizer,
+            replan_interval_s=args.replan_interval_s,
+        )  # fmt: skip
+        if args.ros:
+            bridge = _bridge(state)
+            bridge.start()
+            stack.callback(bridge.close)
+        t1 = time.perf_counter()
+        try:
+            summary = sim.run()
+        finally:  # an interrupted run still leaves its step log (and the recorder closes its file)
+            if log_path is not None:
+                sim.logger.to_csv(log_path)
+        run_wall_s = time.perf_counter() - t1
+
+    sel = summary["per_whale_sel_db"]
+    per_whale = {
+        wid: {
+            "sel_db": value,
+            "plan_sel_db": predicted.get(wid),
+            "delta_db": value - predicted[wid] if wid in predicted else None,
+        }
+        for wid, value in sel.items()
+    }
+    deltas = [abs(v["delta_db"]) for v in per_whale.values() if v["delta_db"] is not None]
+    plan_j = float(np.mean(list(predicted.values()))) if predicted else None
+    result: dict[str, Any] = {
+        "scenario": scenario.name,
+        "propagation": field.name,
+        "plan": plan_source,
+        "plan_s": plan_s,
+        "steps": summary["steps"],
+        "simulated_h": summary["simulated_h"],
+        "eta_h": summary["eta_h"],
+        "wall_s": run_wall_s,
+        "compute_s": summary["compute_s"],
+        "steps_per_s": summary["steps_per_s"],
+        "real_time_factor": summary["real_time_factor"],
+        "per_whale_sel_db": per_whale,
+        "j_s_db": summary["j_s_db"],
+        "plan_j_s_db": plan_j,
+        "max_abs_delta_db": max(deltas) if deltas else None,
+        "replans": summary["replans"],
+        "failed_replans": summary["failed_replans"],
+        "recording": str(record) if record is not None else None,
+        "log": str(log_path) if log_path is not None else None,
+        "ros": bool(args.ros),
+        "notices": notices,
+        "warnings": warnings,
+    }
+    if args.json:
+        print_json(result)
+        return 0
+    print(
+        f"{scenario.name}: {result['steps']} steps, {result['simulated_h']:.2f} h simulated in "
+        f"{run_wall_s:.2f} s (propagation {field.name}, plan: {plan_source})"
+    )
+    for wid, v in per_whale.items():
+        planned = "" if v["plan_sel_db"] is None else f"  (plan {v['plan_sel_db']:.2f}, {v['delta_db']:+.3f})"
+        print(f"  {wid}: SEL {v['sel_db']:.2f} dB re 1 uPa^2 h{planned}")
+    planned_j = "" if plan_j is None else f"  (plan {plan_j:.2f})"
+    print(f"  J_s {result['j_s_db']:.2f} dB re 1 uPa^2 h{planned_j}; replans {result['replans']}")
+    if record is not None:
+        print(f"  recording: {record}")
+    return 0

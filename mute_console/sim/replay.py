@@ -1,0 +1,645 @@
+"""Read a twin recording (MCAP) back and replay its exposure headlessly.
+
+:func:`load_recording` reads an MCAP file with the ``mcap`` stream reader and
+the ``mcap-ros2-support`` CDR decoder only: nothing of the writer or of a
+running twin is used. It rebuilds the ship track, the whale tracks, the
+logged levels and the run metadata into a :class:`Recording`. A truncated or
+corrupt file (a killed run's ``.partial``, a cut copy) gives what was
+recovered up to the damage, with ``truncated`` set and ``problem`` saying
+what is wrong; a file with nothing usable raises :class:`MuteError`.
+
+:func:`replay_exposure` recomputes, from the recorded ship positions and
+source levels and the recorded whale positions and depths, every whale's
+received band levels with a :class:`TransmissionLossField` (by default the
+one named in the recording), their broadband level, SEL and J_s with
+:mod:`mute_console.acoustics.metrics`, and reports the mismatches against the
+logged values.
+
+Sample durations: the twin's steps are contiguous and each whale sample is
+the midpoint of its step (the planner's midpoint rule), so the durations are
+rebuilt exactly from the sample times, starting at departure. Samples that do
+not fit that (decimated, or from another source) stand for the gap since the
+sample before (the first one for the gap to the second, unless its logged
+cumulative SEL is ``-inf``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mute_console.acoustics import metrics
+from mute_console.errors import MuteError
+from mute_console.sim import messages as m
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+DEFAULT_TOLERANCE_DB = 0.1
+"""Largest SEL / level difference (dB) that still counts as a match."""
+
+
+@dataclass(frozen=True)
+class Recording:
+    """What a recording holds, as arrays (times s from departure, positions UTM 10N m)."""
+
+    path: Path
+    metadata: dict[str, dict[str, str]]
+    """The last MCAP metadata record of each name (``mute``, ``mute.scenario``, ``mute.summary``...)."""
+    plan_summaries: list[dict[str, Any]]
+    """Every plan the run set, in order: ``{"t_s": ..., "summary": {...}}`` (``mute plan --json`` layout)."""
+    message_counts: dict[str, int]
+    """Messages recovered per topic."""
+    schemas: dict[str, str]
+    """Topic -> ROS 2 type of its schema."""
+    complete: bool
+    """True when the file ends with a valid footer (the recorder closed it)."""
+    truncated: bool
+    """True when reading stopped at damage (missing end, a cut or corrupt record)."""
+    problem: str | None
+    """What is wrong with the file (None for a clean one)."""
+    ship_times_s: NDArray[np.float64]
+    ship_xy_m: NDArray[np.float64]
+    """(n_ship, 2) UTM 10N (m)."""
+    ship_lat: NDArray[np.float64]
+    ship_lon: NDArray[np.float64]
+    ship_heading_deg: NDArray[np.float64]
+    ship_speed_kn: NDArray[np.float64]
+    ship_source_band_db: NDArray[np.float64]
+    """(n_ship, n_band) band source levels (dB re 1 uPa m); NaN rows where none was recorded."""
+    whale_ids: tuple[str, ...]
+    times_s: NDArray[np.float64]
+    """Whale sample times (s), (n_t,)."""
+    whale_xy_m: NDArray[np.float64]
+    """(n_whale, n_t, 2) UTM 10N (m); NaN where a whale is absent."""
+    whale_depth_m: NDArray[np.float64]
+    """(n_whale, n_t) depth (m)."""
+    received_db: NDArray[np.float64]
+    """Logged broadband received level (dB re 1 uPa), (n_whale, n_t)."""
+    received_band_db: NDArray[np.float64]
+    """Logged band received levels (dB re 1 uPa), (n_whale, n_t, n_band); NaN where not recorded."""
+    cumulative_sel_db: NDArray[np.float64]
+    """Logged SEL since departure (dB re 1 uPa^2 h), (n_whale, n_t)."""
+    routes: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = field(default_factory=list)
+    """Each ``/planner/route``: (stamp s, pose times s (k,), UTM positions (k, 2))."""
+    enu_origin_utm_m: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def n_whales(self) -> int:
+        return len(self.whale_ids)
+
+    @property
+    def propagation(self) -> str | None:
+        """Name of the TL field the run used (``analytic``, ``bellhop``...), if recorded."""
+        return self.metadata.get("mute", {}).get("propagation")
+
+    @property
+    def scenario(self) -> dict[str, Any] | None:
+        """The run's scenario as a dict (from the ``mute.scenario`` record), if recorded."""
+        text = self.metadata.get("mute.scenario", {}).get("scenario_json")
+        return json.loads(text) if text else None
+
+    @property
+    def final_sel_db(self) -> NDArray[np.float64]:
+        """Logged SEL per whale at the last sample where it is known (dB re 1 uPa^2 h)."""
+        out = np.full(self.n_whales, -np.inf)
+        for w in range(self.n_whales):
+            known = np.flatnonzero(~np.isnan(self.cumulative_sel_db[w]))
+            if known.size:
+                out[w] = self.cumulative_sel_db[w, known[-1]]
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """A short JSON-able description of the recording."""
+        return {
+            "path": str(self.path),
+            "complete": self.complete,
+            "truncated": self.truncated,
+            "problem": self.problem,
+            "messages": int(sum(self.message_counts.values())),
+            "message_counts": dict(self.message_counts),
+            "whales": list(self.whale_ids),
+            "samples": int(self.times_s.size),
+            "start_t_s": float(self.times_s[0]) if self.times_s.size else None,
+            "end_t_s": float(self.times_s[-1]) if self.times_s.size else None,
+            "propagation": self.propagation,
+        }
+
+
+# ---------------------------------------------------------------- reading
+_LAZY_TOPICS = frozenset({"/whales/markers"})
+"""Topics kept undecoded while reading: the markers only name the whales, needed when their count changes."""
+
+
+@dataclass
+class _Raw:
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    plans: list[dict[str, Any]] = field(default_factory=list)
+    messages: dict[str, list[tuple[int, Any]]] = field(default_factory=dict)
+    schemas: dict[str, str] = field(default_factory=dict)
+    complete: bool = False
+    problem: str | None = None
+    decode_failures: int = 0
+    lazy: dict[str, Any] = field(default_factory=dict)
+    """Decoders of the topics kept as CDR bytes (:data:`_LAZY_TOPICS`)."""
+
+
+def _read(path: Path) -> _Raw:
+    from mcap.exceptions import EndOfFile
+    from mcap.records import Channel, Footer, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap_ros2.decoder import DecoderFactory
+
+    raw = _Raw()
+    factory = DecoderFactory()
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    decoders: dict[int, Any] = {}
+    try:
+        stream = open(path, "rb")  # noqa: SIM115 (closed below)
+    except OSError as exc:
+        raise MuteError(f"cannot read recording {path}: {exc.strerror or exc}") from exc
+    with stream:
+        if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+            raise MuteError(f"{path} is not an MCAP recording (it does not start with the MCAP magic bytes)")
+        stream.seek(0)
+        try:
+            for record in StreamReader(stream, validate_crcs=True, record_size_limit=256 * 2**20).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                    schema = schemas.get(record.schema_id)
+                    raw.schemas[record.topic] = schema.name if schema else ""
+                    raw.messages.setdefault(record.topic, [])
+                elif isinstance(record, Message):
+                    channel = channels.get(record.channel_id)
+                    if channel is None:
+                        raw.decode_failures += 1
+                        continue
+                    decoder = decoders.get(channel.id)
+                    if decoder is None:
+                        decoder = factory.decoder_for(
+                            channel.message_encoding, schemas.get(channel.schema_id)
+                        )
+                        if decoder is None:
+                            continue  # not a ROS 2 channel: ignore
+                        decoders[channel.id] = decoder
+                    if channel.topic in _LAZY_TOPICS:  # decoded only where needed (see load_recording)
+                        raw.lazy[channel.topic] = decoder
+                        raw.messages[channel.topic].append((record.log_time, record.data))
+                        continue
+                    try:
+                        raw.messages[channel.topic].append((record.log_time, decoder(record.data)))
+                    except Exception:
+                        raw.decode_failures += 1
+                elif isinstance(record, Metadata):
+                    if record.name == "mute.plan":
+                        try:
+                            raw.plans.append(
+                                {
+                                    "t_s": float(json.loads(record.metadata.get("t_s", "0"))),
+                                    "summary": json.loads(record.metadata.get("summary_json", "{}")),
+                                }
+                            )
+                        except ValueError:
+                            raw.decode_failures += 1
+                    raw.metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Footer):
+                    raw.complete = True
+        except EndOfFile:
+            raw.problem = (
+                f"the file ends at byte {stream.tell()} without an MCAP footer "
+                "(the run was killed before closing it, or the file was cut)"
+            )
+        except Exception as exc:
+            raw.problem = (
+                f"the file is cut or damaged near byte {stream.tell()} ({type(exc).__name__}: {exc})"
+            )
+    if raw.decode_failures and raw.problem is None:
+        raw.problem = f"{raw.decode_failures} message(s) could not be decoded and were skipped"
+    return raw
+
+
+def _origin(raw: _Raw) -> tuple[float, float] | None:
+    for name in ("mute.scenario", "mute"):
+        text = raw.metadata.get(name, {}).get("enu_origin_utm_m")
+        if text:
+            x, y = json.loads(text)
+            return float(x), float(y)
+    return None
+
+
+def _origin_from_fix_and_pose(raw: _Raw) -> tuple[float, float]:
+    """Recover the ENU origin from a ship fix and the pose logged at the same time."""
+    from mute_console.data.geo import latlon_to_utm
+
+    poses = dict(raw.messages.get("/ship/pose", []))
+    for t_ns, fix in raw.messages.get("/ship/fix", []):
+        pose = poses.get(t_ns)
+        if pose is not None:
+            x, y = latlon_to_utm(fix.latitude, fix.longitude)
+            return float(x) - pose.pose.position.x, float(y) - pose.pose.position.y
+    return 0.0, 0.0
+
+
+def _by_time(raw: _Raw, topic: str) -> dict[int, Any]:
+    return dict(raw.messages.get(topic, []))
+
+
+def _whale_ids(markers: Any) -> list[str]:
+    spheres = [mk for mk in markers.markers if mk.ns == m.WHALE_MARKER_NS]
+    return [mk.text for mk in sorted(spheres, key=lambda mk: mk.id)]
+
+
+def load_recording(path: str | Path) -> Recording:
+    """Read a recording; see the module doc. Raises MuteError when nothing usable is in it."""
+    from mute_console.data.geo import latlon_to_utm
+
+    p = Path(path)
+    if not p.is_file():
+        raise MuteError(f"no recording at {p}")
+    raw = _read(p)
+    counts = {topic: len(msgs) for topic, msgs in raw.messages.items()}
+    fixes = raw.messages.get("/ship/fix", [])
+    poses = raw.messages.get("/whales/poses", [])
+    if not fixes and not poses:
+        what = raw.problem or "it holds no /ship/fix or /whales/poses message"
+        recovered = f"recovered {sum(counts.values())} message(s) on {len(counts)} topic(s)"
+        raise MuteError(f"nothing to replay in {p}: {what}; {recovered}")
+    origin = _origin(raw) or _origin_from_fix_and_pose(raw)
+
+    # Ship track.
+    speed = _by_time(raw, "/ship/speed_kn")
+    heading = _by_time(raw, "/ship/heading_deg")
+    source = _by_time(raw, "/ship/source_level")
+    ship_t = np.array([m.stamp_to_s(f.header.stamp) for _, f in fixes], dtype=float)
+    lat = np.array([f.latitude for _, f in fixes], dtype=float)
+    lon = np.array([f.longitude for _, f in fixes], dtype=float)
+    sx, sy = latlon_to_utm(lat, lon) if lat.size else (np.zeros(0), np.zeros(0))
+    n_band = max((len(v.data) for v in source.values()), default=0)
+    band = np.full((len(fixes), n_band), np.nan)
+    for i, (t_ns, _) in enumerate(fixes):
+        msg = source.get(t_ns)
+        if msg is not None and len(msg.data) == n_band:
+            band[i] = np.asarray(msg.data, dtype=float)
+
+    def scalar(table: dict[int, Any], t_ns: int) -> float:
+        msg = table.get(t_ns)
+        return float(msg.data) if msg is not None else math.nan
+
+    # Whale tracks: ids from the markers, in order of first appearance.
+    markers = _by_time(raw, "/whales/markers")
+    received = _by_time(raw, "/whales/received_level")
+    band_rx = _by_time(raw, "/whales/received_band_level")
+    cumulative = _by_time(raw, "/whales/cumulative_sel")
+    ids: list[str] = []
+    sample_ids: list[list[str]] = []
+    last_ids: list[str] = []
+    marker_decoder = raw.lazy.get("/whales/markers")
+    for t_ns, pose_array in poses:
+        n = len(pose_array.poses)
+        data = markers.get(t_ns)
+        if data is not None and marker_decoder is not None and (len(last_ids) != n or not ids):
+            try:
+                last_ids = _whale_ids(marker_decoder(data))
+            except Exception:
+                raw.decode_failures += 1
+        these = last_ids if len(last_ids) == n else [f"W{i + 1}" for i in range(n)]
+        sample_ids.append(these)
+        ids.extend(w for w in these if w not in ids)
+    n_w, n_t = len(ids), len(poses)
+    col = {w: k for k, w in enumerate(ids)}
+    wxy = np.full((n_w, n_t, 2), np.nan)
+    wz = np.full((n_w, n_t), np.nan)
+    rx = np.full((n_w, n_t), np.nan)
+    csel = np.full((n_w, n_t), np.nan)
+    rx_band_bands = max((int(m.multi_array_values(v).shape[-1]) for v in band_rx.values()), default=n_band)
+    rx_band = np.full((n_w, n_t, rx_band_bands), np.nan)
+    times = np.zeros(n_t)
+    for j, (t_ns, pose_array) in enumerate(poses):
+        times[j] = m.stamp_to_s(pose_array.header.stamp)
+        rows = [col[w] for w in sample_ids[j]]
+        for r, pose in zip(rows, pose_array.poses, strict=True):
+            wxy[r, j] = (pose.position.x + origin[0], pose.position.y + origin[1])
+            wz[r, j] = -pose.position.z
+        for table, target in ((received, rx), (cumulative, csel)):
+            msg = table.get(t_ns)
+            if msg is not None and len(msg.data) == len(rows):
+                target[rows, j] = np.asarray(msg.data, dtype=float)
+        msg = band_rx.get(t_ns)
+        if msg is not None:
+            values = m.multi_array_values(msg)
+            if values.ndim == 2 and values.shape == (len(rows), rx_band_bands):
+                rx_band[rows, j] = values
+
+    # A cut file can end inside a snapshot: keep whale samples up to the last one whose SEL was logged.
+    logged = np.flatnonzero(~np.isnan(csel).all(axis=0)) if n_w else np.zeros(0, int)
+    keep = int(logged[-1]) + 1 if logged.size else 0
+    if keep < n_t and not raw.complete:
+        times, wxy, wz, rx, csel, rx_band = (
+            a[:keep] if a is times else a[:, :keep] for a in (times, wxy, wz, rx, csel, rx_band)
+        )
+
+    routes = []
+    for _, path_msg in raw.messages.get("/planner/route", []):
+        rt = np.array([m.stamp_to_s(ps.header.stamp) for ps in path_msg.poses], dtype=float)
+        rxy = np.array([(ps.pose.position.x, ps.pose.position.y) for ps in path_msg.poses], dtype=float)
+        routes.append((m.stamp_to_s(path_msg.header.stamp), rt, rxy.reshape(-1, 2) + np.asarray(origin)))
+
+    return Recording(
+        path=p,
+        metadata=raw.metadata,
+        plan_summaries=raw.plans,
+        message_counts=counts,
+        schemas=raw.schemas,
+        complete=raw.complete,
+        truncated=not raw.complete or raw.problem is not None,
+        problem=raw.problem,
+        ship_times_s=ship_t,
+        ship_xy_m=np.column_stack([sx, sy]).reshape(-1, 2),
+        ship_lat=lat,
+        ship_lon=lon,
+        ship_heading_deg=np.array([scalar(heading, t) for t, _ in fixes], dtype=float),
+        ship_speed_kn=np.array([scalar(speed, t) for t, _ in fixes], dtype=float),
+        ship_source_band_db=band,
+        whale_ids=tuple(ids),
+        times_s=times,
+        whale_xy_m=wxy,
+        whale_depth_m=wz,
+        received_db=rx,
+        received_band_db=rx_band,
+        cumulative_sel_db=csel,
+        routes=routes,
+        enu_origin_utm_m=origin,
+    )
+
+
+# ---------------------------------------------------------------- replaying
+@dataclass(frozen=True)
+class ReplayResult:
+    """Recomputed exposure of a recording against its logged values."""
+
+    recording: Recording
+    field_name: str
+    weighting: str
+    dt_s: NDArray[np.float64]
+    """Duration each whale sample stands for (s), (n_t,)."""
+    integration: str
+    """How the sample durations were found: ``midpoint`` (contiguous steps) or ``backward`` (gaps)."""
+    received_band_db: NDArray[np.float64]
+    """Recomputed band levels (dB re 1 uPa), (n_whale, n_t, n_band)."""
+    received_db: NDArray[np.float64]
+    """Recomputed broadband levels (dB re 1 uPa), (n_whale, n_t)."""
+    sel_db: NDArray[np.float64]
+    """Recomputed SEL per whale (dB re 1 uPa^2 h)."""
+    sel_from_logged_levels_db: NDArray[np.float64]
+    """SEL integrated from the logged broadband levels (dB re 1 uPa^2 h)."""
+    logged_sel_db: NDArray[np.float64]
+    """Logged cumulative SEL at the end of the recording (dB re 1 uPa^2 h)."""
+    tolerance_db: float
+    mismatches: list[str]
+
+    @property
+    def j_s_db(self) -> float:
+        """Recomputed J_s: mean SEL over whales (dB re 1 uPa^2 h)."""
+        return float(metrics.mean_sel_db(self.sel_db))
+
+    @property
+    def logged_j_s_db(self) -> float:
+        return float(metrics.mean_sel_db(self.logged_sel_db))
+
+    @property
+    def ok(self) -> bool:
+        return not self.mismatches
+
+    def summary(self) -> dict[str, Any]:
+        """The ``mute replay --json`` document."""
+        rec = self.recording
+        rx_diff = _max_abs_diff(self.received_db, rec.received_db, axis=1)
+        whales = [
+            {
+                "id": wid,
+                "sel_logged_db": float(self.logged_sel_db[w]),
+                "sel_recomputed_db": float(self.sel_db[w]),
+                "sel_from_logged_levels_db": float(self.sel_from_logged_levels_db[w]),
+                "delta_db": float(self.sel_db[w] - self.logged_sel_db[w]),
+                "max_received_db": float(np.nanmax(self.received_db[w])) if self.received_db.size else None,
+                "received_max_abs_diff_db": float(rx_diff[w]),
+            }
+            for w, wid in enumerate(rec.whale_ids)
+        ]
+        planned = _planned_sel(rec)
+        out: dict[str, Any] = {
+            "recording": rec.summary(),
+            "scenario": (rec.scenario or {}).get("name") or rec.metadata.get("mute.scenario", {}).get("name"),
+            "voyage": rec.metadata.get("mute", {}).get("voyage")
+            or ("optimal" if rec.plan_summaries else None),
+            "propagation_logged": rec.propagation,
+            "propagation_used": self.field_name,
+            "weighting": self.weighting,
+            "samples": int(rec.times_s.size),
+            "duration_h": float(self.dt_s.sum() / 3600.0),
+            "integration": self.integration,
+            "track_nm": _track_nm(rec.ship_xy_m),
+            "whales": whales,
+            "j_s_db": {
+                "logged": self.logged_j_s_db,
+                "recomputed": self.j_s_db,
+                "delta_db": self.j_s_db - self.logged_j_s_db,
+            },
+            "tolerance_db": self.tolerance_db,
+            "mismatches": list(self.mismatches),
+            "ok": self.ok,
+            "truncated": rec.truncated,
+        }
+        if planned is not None:
+            out["planned"] = planned
+        return out
+
+
+def _max_abs_diff(a: NDArray[np.float64], b: NDArray[np.float64], axis: int) -> NDArray[np.float64]:
+    d = np.abs(a - b)
+    d = np.where(np.isfinite(d), d, np.where(np.isnan(d), np.nan, 0.0))  # inf - inf: equal (-inf levels)
+    with np.errstate(all="ignore"):
+        out = np.nanmax(np.where(np.isnan(d), -np.inf, d), axis=axis)
+    return np.where(np.isneginf(out), 0.0, out)
+
+
+def _track_nm(xy: NDArray[np.float64]) -> float:
+    from mute_console.data.geo import METRES_PER_NM
+
+    if len(xy) < 2:
+        return 0.0
+    return float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)) / METRES_PER_NM)
+
+
+def _planned_sel(rec: Recording) -> dict[str, Any] | None:
+    """What the run's first plan predicted for the recorded voyage (``optimal`` unless told otherwise)."""
+    if not rec.plan_summaries:
+        return None
+    summary = rec.plan_summaries[0]["summary"]
+    which = rec.metadata.get("mute", {}).get("voyage") or "optimal"
+    if which not in ("optimal", "baseline") or which not in summary:
+        return None
+    per_whale = summary.get("per_whale_sel_db", {})
+    return {
+        "voyage": which,
+        "j_s_db": summary[which].get("j_s_db"),
+        "per_whale_sel_db": {k: v.get(which) for k, v in per_whale.items()},
+    }
+
+
+def sample_durations_s(
+    times_s: NDArray[np.float64], start_s: float | None = 0.0, first_counts: bool = True
+) -> tuple[NDArray[np.float64], str]:
+    """Duration each sample stands for (s), and the rule used (see the module doc).
+
+    ``midpoint``: the samples are the midpoints of contiguous steps from
+    ``start_s`` (the twin's rule), so step ``i`` ends at ``2 t_i - (its start)``.
+    When that does not fit (decimated or other samples), ``backward``: each
+    sample stands for the gap since the one before.
+    """
+    t = np.asarray(times_s, dtype=float)
+    if t.size == 0:
+        return t, "none"
+    if start_s is not None and t[0] > start_s:
+        dt = np.empty_like(t)
+        edge = float(start_s)
+        for i, ti in enumerate(t):
+            dt[i] = 2.0 * (ti - edge)
+            edge += dt[i]
+        if np.all(dt > 1e-6):
+            return dt, "midpoint"
+    if t.size == 1:
+        return np.zeros(1), "backward"
+    dt = np.diff(t, prepend=t[0])
+    dt[0] = (t[1] - t[0]) if first_counts else 0.0
+    return dt, "backward"
+
+
+def _ship_at(rec: Recording, times_s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Ship position (UTM m, (n_t, 2)) and band source level (n_t, n_band) at the whale sample times.
+
+    The ship sample at the same time when there is one; else the position
+    interpolated in time and the last source level recorded before.
+    """
+    st = rec.ship_times_s
+    if st.size == 0:
+        raise MuteError(f"{rec.path} holds whale samples but no /ship/fix: cannot recompute the exposure")
+    band = rec.ship_source_band_db
+    have = ~np.isnan(band).any(axis=1) if band.size else np.zeros(st.size, bool)
+    if not have.any():
+        raise MuteError(f"{rec.path} holds no /ship/source_level: cannot recompute the exposure")
+    x = np.interp(times_s, st, rec.ship_xy_m[:, 0])
+    y = np.interp(times_s, st, rec.ship_xy_m[:, 1])
+    idx_have = np.flatnonzero(have)
+    pos = np.searchsorted(st[idx_have], times_s + 1e-6, side="right") - 1
+    pos = np.clip(pos, 0, idx_have.size - 1)
+    return np.column_stack([x, y]), band[idx_have[pos]]
+
+
+def replay_exposure(
+    rec: Recording,
+    field: Any | None = None,
+    tolerance_db: float = DEFAULT_TOLERANCE_DB,
+    weighting: str | None = None,
+) -> ReplayResult:
+    """Recompute the recording's received levels, SEL and J_s; compare with the logged ones.
+
+    ``field`` is a :class:`~mute_console.acoustics.tl_field.TransmissionLossField`;
+    None uses the one the recording names (``propagation`` metadata) at the
+    scenario's source depth. ``weighting`` defaults to the scenario's.
+    """
+    from mute_console.acoustics.tl_field import field_by_name
+    from mute_console.acoustics.weighting import weighting_db
+
+    if rec.times_s.size == 0 or rec.n_whales == 0:
+        raise MuteError(f"{rec.path} holds no whale samples: nothing to replay")
+    env = (rec.scenario or {}).get("environment", {})
+    if field is None:
+        name = rec.propagation
+        if not name:
+            raise MuteError(
+                f"{rec.path} does not say which TL field it used; pass one (--tl analytic|bellhop)"
+            )
+        field = field_by_name(name, float(env.get("source_depth_m", 6.0)))
+    weighting = weighting or str(env.get("weighting", "none"))
+
+    ship_xy, source = _ship_at(rec, rec.times_s)
+    n_band = len(field.bands)
+    if source.shape[1] != n_band:
+        raise MuteError(
+            f"the recording's source levels have {source.shape[1]} bands but the {field.name} field has "
+            f"{n_band}: replay with the field the run used"
+        )
+    present = ~np.isnan(rec.whale_xy_m[..., 0])
+    wxy = np.where(present[..., None], rec.whale_xy_m, ship_xy[None, :, :] + 1.0)
+    wz = np.where(present, rec.whale_depth_m, 1.0)
+    tl = field.tl_db(ship_xy[None, :, :], wxy, wz)
+    band = source[None, :, :] - tl + weighting_db(weighting, field.bands.centre_hz)
+    band = np.where(present[..., None], band, -np.inf)
+    broadband = metrics.broadband_db(band)
+
+    first_counts = bool(np.any(np.isfinite(rec.cumulative_sel_db[:, 0])))
+    start = float(rec.routes[0][1][0]) if rec.routes and rec.routes[0][1].size else 0.0
+    dt, rule = sample_durations_s(rec.times_s, start, first_counts)
+    sel = metrics.sel_db(broadband, dt[None, :])
+    logged_levels = np.where(np.isnan(rec.received_db), -np.inf, rec.received_db)
+    sel_logged_levels = metrics.sel_db(logged_levels, dt[None, :])
+    logged_sel = rec.final_sel_db
+
+    mismatches: list[str] = []
+    for w, wid in enumerate(rec.whale_ids):
+        d = float(sel[w] - logged_sel[w]) if np.isfinite(sel[w]) or np.isfinite(logged_sel[w]) else 0.0
+        if not math.isfinite(d) or abs(d) > tolerance_db:
+            mismatches.append(
+                f"{wid}: recomputed SEL {sel[w]:.2f} vs logged {logged_sel[w]:.2f} dB re 1 uPa^2 h "
+                f"({d:+.2f} dB)"
+            )
+    rx_diff = _max_abs_diff(np.where(present, broadband, np.nan), rec.received_db, axis=1)
+    for w, wid in enumerate(rec.whale_ids):
+        if rx_diff[w] > tolerance_db:
+            mismatches.append(
+                f"{wid}: recomputed received level differs from logged by up to {rx_diff[w]:.2f} dB"
+            )
+    return ReplayResult(
+        recording=rec,
+        field_name=field.name,
+        weighting=weighting,
+        dt_s=dt,
+        integration=rule,
+        received_band_db=band,
+        received_db=broadband,
+        sel_db=sel,
+        sel_from_logged_levels_db=sel_logged_levels,
+        logged_sel_db=logged_sel,
+        tolerance_db=float(tolerance_db),
+        mismatches=mismatches,
+    )
+
+
+def metadata_value(rec: Recording, record: str, key: str, default: Any = None) -> Any:
+    """A JSON-decoded metadata value (strings that are not JSON come back as they are)."""
+    text = rec.metadata.get(record, {}).get(key)
+    if text is None:
+        return default
+    try:
+        return json.loads(text)
+    except ValueError:
+        return text
+
+
+def describe_recovery(rec: Recording) -> str:
+    """One line on what a damaged recording still gave."""
+    counts: Mapping[str, int] = rec.message_counts
+    end = f"{rec.times_s[-1] / 3600.0:.2f} h" if rec.times_s.size else "no whale sample"
+    return (
+        f"{rec.path}: {rec.problem or 'incomplete file'}; recovered {sum(counts.values())} messages, "
+        f"{rec.times_s.size} whale samples up to t = {end}"
+    )

@@ -160,6 +160,8 @@ class GriddedSurrogate:
             beyond = self.ranges_m[None, :] > self.radial_end_m[row][:, None] + 1e-3  # [bearing, range]
             t[np.broadcast_to(beyond[:, None, :, None], t.shape)] = self.cap_db
         self._tl = tl
+        # per grid cell (flat [source, bearing, depth, range]): 1 where every band hears the ship
+        self._water = np.all(tl < self.cap_db, axis=-1).reshape(-1).astype(np.float64)
 
     # ----------------------------------------------------------- sources
     def nearest_sources(self, source_xy: ArrayLike) -> NearestSources:
@@ -209,7 +211,7 @@ class GriddedSurrogate:
         """Masked trilinear lookup of rows ``s`` at (range m, bearing deg, depth bracket).
 
         Returns TL ``[n, band]`` and the interpolation weight that fell on water cells
-        (``[n, band]``, 0-1): cap cells (land, beyond a radial's end, zero field) get no weight and
+        (``[n]``, 0-1): cap cells (land, beyond a radial's end, zero field in any band) get no weight and
         the others are renormalised, so a cap never leaks into a water value. Where no weight is
         left (or the receiver is beyond both bracketing radials' ends) the TL is the cap.
         """
@@ -224,14 +226,19 @@ class GriddedSurrogate:
         ir = np.clip(np.searchsorted(self._log_r, lr, side="right") - 1, 0, max(nr - 2, 0))
         ir1 = np.minimum(ir + 1, nr - 1)
         wr = np.where(ir1 > ir, (lr - self._log_r[ir]) / (self._log_r[ir1] - self._log_r[ir] + 1e-300), 0.0)
+        nz = self.depths_m.size
+        flat = self._tl.reshape(-1, nf)
         acc = np.zeros((n, nf))
-        wsum = np.zeros((n, nf))
+        wsum = np.zeros(n)
         for jb, fb in ((ib, 1.0 - wb), (ib1, wb)):
+            row_b = (s * nb + jb) * nz
             for jz, fz in ((iz, 1.0 - wz), (iz1, wz)):
+                row_bz = (row_b + jz) * nr
+                fbz = fb * fz
                 for jr, fr in ((ir, 1.0 - wr), (ir1, wr)):
-                    corner = self._tl[s, jb, jz, jr]
-                    f = (fb * fz * fr)[:, None] * (corner < self.cap_db)
-                    acc += f * corner
+                    cell = row_bz + jr
+                    f = fbz * fr * self._water[cell]  # no weight on cap cells
+                    acc += f[:, None] * flat[cell]
                     wsum += f
         ends = self.radial_end_m[s]
         rows = np.arange(n)
@@ -239,8 +246,27 @@ class GriddedSurrogate:
         beyond |= r > self.ranges_m[-1] + 1e-3
         wsum[beyond] = 0.0
         ok = wsum > _MIN_WATER_WEIGHT
-        tl = np.where(ok, acc / np.where(ok, wsum, 1.0), self.cap_db)
+        tl = np.where(ok[:, None], acc / np.where(ok, wsum, 1.0)[:, None], self.cap_db)
         return tl, np.where(ok, wsum, 0.0)
+
+    def _lookup_where(
+        self,
+        need: NDArray[np.bool_],
+        s: NDArray[np.int64],
+        r: NDArray[np.float64],
+        bearing_deg: NDArray[np.float64],
+        depth: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`_lookup` for the pairs where ``need``; the others get the cap and no water weight."""
+        nf = self.bands.index.size
+        if need.all():
+            return self._lookup(s, r, bearing_deg, depth)
+        tl = np.full((s.size, nf), self.cap_db)
+        w = np.zeros(s.size)
+        if need.any():
+            sub = tuple(d[need] for d in depth)
+            tl[need], w[need] = self._lookup(s[need], r[need], bearing_deg[need], sub)  # type: ignore[arg-type]
+        return tl, w
 
     def _tl_block(
         self, ship: NDArray[np.float64], rcv: NDArray[np.float64], z: NDArray[np.float64]
@@ -262,33 +288,33 @@ class GriddedSurrogate:
         )
         depth = (iz, iz1, wz)
         acc = np.zeros((n, nf))
-        wsum = np.zeros((n, nf))
+        wsum = np.zeros(n)
         for k in range(self.n_nearest):
             s = local[:, k]
             d = rcv - self.source_xy[s]
             r = np.hypot(d[:, 0], d[:, 1])
             bearing = np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 360.0
+            sep = near.distance_m[:, k]
+            a = np.clip((r_ship - _NEAR_START * sep) / ((_NEAR_END - _NEAR_START) * sep + 1e-9), 0.0, 1.0)
             # far: the receiver's own cell seen from the source, moved to the ship's range
-            tl_geo, w_geo = self._lookup(s, r, bearing, depth)
+            tl_geo, w_geo = self._lookup_where(a > 0.0, s, r, bearing, depth)
             correction = SPREADING_DB_PER_DECADE * np.log10(np.maximum(r_ship, r0) / np.maximum(r, r0))
             tl_geo = tl_geo + correction[:, None]
             # near: the source's field translated to the ship (same range and bearing as ship->receiver)
-            tl_tr, w_tr = self._lookup(s, r_ship, bearing_ship, depth)
-            sep = near.distance_m[:, k]
-            a = np.clip((r_ship - _NEAR_START * sep) / ((_NEAR_END - _NEAR_START) * sep + 1e-9), 0.0, 1.0)
-            a = a[:, None]  # 0 = translated, 1 = geometric
-            w_src = (1.0 - a) * (w_tr > 0) + a * (w_geo > 0)
-            both = (w_tr > 0) & (w_geo > 0)
+            tl_tr, w_tr = self._lookup_where(a < 1.0, s, r_ship, bearing_ship, depth)
+            g, t = w_geo > 0, w_tr > 0
+            w_src = (1.0 - a) * t + a * g  # 0 = translated, 1 = geometric
+            aa = a[:, None]
             tl_k = np.where(
-                both,
-                (1.0 - a) * tl_tr + a * tl_geo,
-                np.where(w_geo > 0, tl_geo, np.where(w_tr > 0, tl_tr, self.cap_db)),
+                (g & t)[:, None],
+                (1.0 - aa) * tl_tr + aa * tl_geo,
+                np.where(g[:, None], tl_geo, np.where(t[:, None], tl_tr, self.cap_db)),
             )
-            f = near.weight[:, k, None] * w_src
-            acc += f * np.where(f > 0, tl_k, 0.0)
+            f = near.weight[:, k] * w_src
+            acc += f[:, None] * np.where((f > 0)[:, None], tl_k, 0.0)
             wsum += f
         ok = wsum > _MIN_WATER_WEIGHT
-        tl = np.where(ok, acc / np.where(ok, wsum, 1.0), self.cap_db)
+        tl = np.where(ok[:, None], acc / np.where(ok, wsum, 1.0)[:, None], self.cap_db)
         return np.minimum(tl, self.cap_db)
 
 

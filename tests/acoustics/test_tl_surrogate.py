@@ -207,8 +207,9 @@ def test_near_ship_uses_the_field_translated_to_the_ship(table: TLTable, surroga
     ship = a + 0.4 * (b - a)
     offset = np.array([0.0, 100.0])  # 100 m north of the ship: translated for both sources
     near = surrogate.nearest_sources(ship)
-    expected = sum(
-        w * surrogate.tl_db(table.source_xy[i], table.source_xy[i] + offset, 10.0)
+    intensity = sum(
+        w * 10.0 ** (-0.1 * surrogate.tl_db(table.source_xy[i], table.source_xy[i] + offset, 10.0))
         for i, w in zip(near.index, near.weight, strict=True)
     )
+    expected = -10.0 * np.log10(intensity)  # the sources' answers are averaged as intensities
     np.testing.assert_allclose(surrogate.tl_db(ship, ship + offset, 10.0), expected, atol=1e-9)

@@ -19,9 +19,10 @@ $(STAMP): pyproject.toml constraints.txt
 venv: $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/mute plan --scenario $(SCENARIO) --out out/$(basename $(notdir $(SCENARIO)))
+	$(VENV)/bin/mute serve --scenario $(SCENARIO)
 
 test: $(STAMP)
+	@tools/ensure-chromium.sh
 	$(PY) -m ruff check .
 	$(PY) -m pytest -q
 

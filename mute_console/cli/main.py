@@ -26,6 +26,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "mute_console.cli.tl_cmd",
     "mute_console.cli.simulate_cmd",
     "mute_console.cli.replay_cmd",
+    "mute_console.cli.serve_cmd",
 )
 
 

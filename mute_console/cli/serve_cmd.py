@@ -1,0 +1,152 @@
+"""``mute serve``: the operator console in the browser (viser), on one scenario, a recording or a live twin.
+
+Binds to 127.0.0.1 by default; any other address prints a warning (the
+console has no authentication). The scenario's plan is taken from the plan
+cache or planned in the background while the console is already up
+(progress in the What-if panel). ``--replay`` shows a recording, ``--live``
+runs the twin in real time, ``--ros`` also serves it over ROS 2. Runs until
+Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from mute_console.cli._output import add_json_flag, add_tl_flags, print_json
+
+LOCAL_HOSTS: tuple[str, ...] = ("127.0.0.1", "localhost", "::1")
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    parser = sub.add_parser("serve", help="start the operator console (viser 3D browser app)")
+    parser.add_argument("--scenario", default=None, help="scenario YAML file (default: scenarios/C1M2.yaml)")
+    parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    parser.add_argument("--port", type=int, default=8080, help="port (default 8080; next free if taken)")
+    parser.add_argument("--replay", default=None, metavar="RECORDING", help="show an MCAP recording")
+    parser.add_argument("--plan", default=None, help="plan.json from `mute plan --out` instead of planning")
+    parser.add_argument(
+        "--optimizer", choices=("ga", "dp"), default=None, help="speed optimiser (default: scenario)"
+    )
+    parser.add_argument("--live", action="store_true", help="run the twin in real time and show it")
+    parser.add_argument("--ros", action="store_true", help="live, and serve the twin over ROS 2")
+    parser.add_argument(
+        "--real-time-factor", type=float, default=60.0, metavar="X",
+        help="live: simulated s per wall s (default 60)",
+    )  # fmt: skip
+    parser.add_argument("--no-plan-cache", action="store_true", help="always plan, never reuse a stored plan")
+    add_tl_flags(parser)
+    add_json_flag(parser)
+    parser.set_defaults(func=_serve)
+
+
+def check_host(host: str) -> str | None:
+    """The warning to print for ``host`` (None for a loopback address)."""
+    if host in LOCAL_HOSTS:
+        return None
+    return (
+        f"binding to {host}: the console has no authentication; anyone who can reach this machine "
+        "can see and change the voyage"
+    )
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from mute_console.errors import MuteError
+    from mute_console.paths import SCENARIOS_DIR
+
+    if not 0 <= args.port <= 65535:
+        raise MuteError(f"--port must be in 0-65535, got {args.port}")
+    if args.replay is not None and not Path(args.replay).is_file():
+        raise MuteError(f"recording not found: {args.replay}")
+    if args.replay is not None and (args.live or args.ros):
+        raise MuteError("--replay shows a recording; it cannot be combined with --live or --ros")
+    if args.plan is not None and not Path(args.plan).is_file():
+        raise MuteError(f"plan file not found: {args.plan}")
+    live = args.live or args.ros
+    if live:
+        from mute_console.sim.clock import check_real_time_factor
+
+        check_real_time_factor(args.real_time_factor)
+    scenario_path = Path(args.scenario) if args.scenario else SCENARIOS_DIR / "C1M2.yaml"
+    warning = check_host(args.host)
+    if warning:
+        print(f"warning: {warning}", file=sys.stderr)
+
+    from mute_console.acoustics.tl_field import field_by_name
+    from mute_console.console.plan_cache import PlanCache
+    from mute_console.console.session import ConsoleSession
+    from mute_console.data.environment import load_environment
+    from mute_console.scenario import load_scenario
+    from mute_console.scenario_checks import check_against_environment
+
+    scenario = load_scenario(scenario_path) if args.replay is None or args.scenario else None
+    env = load_environment()
+    if scenario is not None:
+        check_against_environment(scenario, env)
+    depth = scenario.environment.source_depth_m if scenario is not None else 6.0
+    field = field_by_name(args.tl, depth, args.tl_table)
+    session = ConsoleSession(env=env, field=field, plan_cache=None if args.no_plan_cache else PlanCache())
+    session.options.optimizer = args.optimizer
+
+    plan: Any = None
+    if args.replay is not None:
+        session.open_recording(args.replay)
+    else:
+        assert scenario is not None
+        session.open_scenario(scenario, plan=False)
+        if args.plan is not None:
+            from mute_console.sim.plan_file import load_plan
+
+            plan, _doc = load_plan(args.plan, scenario, env, field)
+
+    from scene.app import ConsoleApp
+
+    app = ConsoleApp(session, host=args.host, port=args.port)
+    try:
+        if plan is not None:
+            session.state.set_plan(plan)
+        elif args.replay is None:
+            session.replan(reason="startup")
+        if live:
+            plan = _wait_for_plan(session)
+            from mute_console.console.live import LiveTwin
+
+            app.live = LiveTwin(session, session.state.scenario, plan, ros=args.ros,
+                                real_time_factor=args.real_time_factor).start()  # fmt: skip
+            session.refresh()
+        info = {
+            "url": app.url,
+            "host": app.host,
+            "port": app.port,
+            "mode": session.mode,
+            "scenario": session.state.scenario.name if session.state.scenario is not None else None,
+            "replay": args.replay,
+            "propagation": field.name,
+        }
+        if args.json:
+            print_json(info)
+        else:
+            print(f"MUTE console on {app.url} ({session.mode} mode, propagation {field.name}); Ctrl-C stops")
+        sys.stdout.flush()
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        print("stopping the console", file=sys.stderr)
+        return 0
+    finally:
+        app.close()
+
+
+def _wait_for_plan(session: Any) -> Any:
+    """Block until the startup plan is there (live mode needs one to sail); MuteError if it failed."""
+    from mute_console.errors import MuteError
+
+    while session.state.plan is None:
+        if not session.replanner.busy and session.state.replan.state in ("failed", "cancelled"):
+            raise MuteError(f"cannot start the live twin: planning {session.state.replan.state}: "
+                            f"{session.state.replan.message}")  # fmt: skip
+        time.sleep(0.2)
+    return session.state.plan

@@ -1,0 +1,301 @@
+"""What-if replanning: a scenario with the operator's changes, planned in a background thread.
+
+:func:`scenario_with` applies a :class:`WhatIf` (ETA h, speed bounds kn,
+optimiser, time budget s, whale model) to a scenario and re-validates it, so
+an impossible request fails with the scenario's own one-line reason.
+:func:`plan_with_progress` runs the same stages as
+:func:`~mute_console.planning.plan.plan_scenario` (baseline, whales, BIT*
+route, speed tables, GA or DP, exposures) with a progress callback and a
+cancel check between stages and between GA generations.
+:class:`Replanner` runs it in a thread and reports through the
+:class:`~mute_console.sim.state.TwinState` (``replan`` status, ``plan``,
+``notice``); a failed or cancelled replan leaves the previous plan in place.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from mute_console.acoustics.tl_field import TransmissionLossField
+from mute_console.data.environment import Environment
+from mute_console.errors import MuteError
+from mute_console.planning.baseline import baseline_voyage
+from mute_console.planning.exposure import sample_voyage
+from mute_console.planning.plan import SUBSTEPS, Plan, scenario_exposure
+from mute_console.planning.route import route_for_scenario
+from mute_console.planning.speed import (
+    GASpeedOptimiser,
+    ga_settings_for_scenario,
+    optimise_scenario_speeds,
+    speed_problem_for_scenario,
+)
+from mute_console.scenario import Scenario, parse_scenario
+from mute_console.scenario_checks import check_against_environment
+from mute_console.sim.state import Constraints, ReplanStatus, TwinState
+from mute_console.whales import whales_for_scenario
+
+log = logging.getLogger(__name__)
+
+Optimizer = Literal["ga", "dp"]
+WhaleMotion = Literal["static", "linear", "ou"]
+
+ProgressFn = Callable[[float, str], None]
+"""``progress(fraction 0-1, stage message)``."""
+
+
+class ReplanCancelled(Exception):
+    """The operator cancelled a running replan (not an error: the previous plan stays)."""
+
+
+@dataclass(frozen=True)
+class WhatIf:
+    """Operator changes to a scenario; ``None`` keeps the scenario's value."""
+
+    eta_h: float | None = None
+    speed_min_kn: float | None = None
+    speed_max_kn: float | None = None
+    optimizer: Optimizer | None = None
+    time_budget_s: float | None = None
+    """Speed optimiser (GA) time budget (s)."""
+    whale_motion: WhaleMotion | None = None
+    whale_count: int | None = None
+    """Whales sampled from the density model (ignored for fixed whales)."""
+    whale_seed: int | None = None
+
+    @classmethod
+    def from_constraints(cls, c: Constraints | None, **options: Any) -> WhatIf:
+        """The constraints of the shared state plus other options (optimizer, time_budget_s, ...)."""
+        if c is None:
+            return cls(**options)
+        return cls(eta_h=c.eta_h, speed_min_kn=c.speed_min_kn, speed_max_kn=c.speed_max_kn, **options)
+
+
+def scenario_with(scenario: Scenario, what_if: WhatIf) -> Scenario:
+    """``scenario`` with the what-if changes applied, validated again (bad values raise MuteError)."""
+    doc = scenario.model_dump(mode="json")
+    w = what_if
+    if w.eta_h is not None:
+        doc["voyage"]["eta_h"] = float(w.eta_h)
+    if w.speed_min_kn is not None:
+        doc["ship"]["speed_min_kn"] = float(w.speed_min_kn)
+    if w.speed_max_kn is not None:
+        doc["ship"]["speed_max_kn"] = float(w.speed_max_kn)
+    if w.optimizer is not None:
+        doc["optimizer"]["speed_optimizer"] = w.optimizer
+    if w.time_budget_s is not None:
+        doc["optimizer"]["time_budget_s"] = float(w.time_budget_s)
+    if w.whale_motion is not None:
+        doc["whales"]["motion"] = w.whale_motion
+    if doc["whales"]["source"] == "kde":
+        if w.whale_count is not None:
+            doc["whales"]["count"] = int(w.whale_count)
+        if w.whale_seed is not None:
+            doc["whales"]["seed"] = int(w.whale_seed)
+    source = f"what-if on {scenario.name}"
+    return parse_scenario(doc, source=source, path=scenario.path)
+
+
+def _check(cancelled: Callable[[], bool] | None) -> None:
+    if cancelled is not None and cancelled():
+        raise ReplanCancelled("replan cancelled")
+
+
+def plan_with_progress(
+    scenario: Scenario,
+    env: Environment,
+    field: TransmissionLossField,
+    *,
+    progress: ProgressFn | None = None,
+    cancelled: Callable[[], bool] | None = None,
+) -> Plan:
+    """Plan ``scenario`` as :func:`~mute_console.planning.plan.plan_scenario` does, reporting progress.
+
+    Stages and their share of the progress bar: baseline and whales (5 %),
+    route (25 %), speed tables (45 %), speed optimiser (to 95 %; the GA
+    reports every generation against its generation and time budgets),
+    exposures (100 %). Raises :class:`ReplanCancelled` when ``cancelled()``
+    turns true, :class:`MuteError` when the request is infeasible.
+    """
+
+    def report(fraction: float, message: str) -> None:
+        if progress is not None:
+            progress(float(np.clip(fraction, 0.0, 1.0)), message)
+
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    report(0.0, "checking the scenario")
+    check_against_environment(scenario, env)
+    baseline = baseline_voyage(scenario, env)
+    samples = sample_voyage(baseline, SUBSTEPS)
+    whales = whales_for_scenario(scenario, env, samples.times_s)
+    base_exp = scenario_exposure(scenario, samples, whales, field)
+    timings["baseline_s"] = time.perf_counter() - t
+    _check(cancelled)
+
+    report(0.05, "planning the route (BIT*)" if scenario.voyage.route == "free" else "fixed route")
+    t = time.perf_counter()
+    route = route_for_scenario(scenario, env, field, whales)
+    timings["route_s"] = time.perf_counter() - t
+    _check(cancelled)
+
+    report(0.25, "building the speed tables")
+    t = time.perf_counter()
+    problem = speed_problem_for_scenario(
+        scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=whales, substeps=SUBSTEPS
+    )
+    timings["speed_tables_s"] = time.perf_counter() - t
+    _check(cancelled)
+
+    method = scenario.optimizer.speed_optimizer
+    t = time.perf_counter()
+    if method == "ga":
+        settings = ga_settings_for_scenario(scenario)
+        ga = GASpeedOptimiser(problem, settings)
+        while not ga.done:
+            step = ga.step()
+            _check(cancelled)
+            share = max(step.generation / settings.max_generations, step.elapsed_s / settings.time_budget_s)
+            message = f"GA generation {step.generation}: J_s {step.best_j_s_db:.2f} dB"
+            report(0.45 + 0.5 * min(share, 1.0), message)
+        speed = ga.result()
+    else:
+        report(0.45, "optimising speeds (DP)")
+        speed = optimise_scenario_speeds(scenario, problem, "dp")
+    timings["speed_optimise_s"] = time.perf_counter() - t
+    _check(cancelled)
+
+    report(0.95, "assessing the voyages")
+    optimal = speed.voyage
+    opt_samples = sample_voyage(optimal, SUBSTEPS)
+    if not np.allclose(opt_samples.times_s, samples.times_s):
+        raise RuntimeError("optimised and baseline voyages must share sample times (same ETA and legs)")
+    opt_exp = scenario_exposure(scenario, opt_samples, whales, field)
+    timings["total_s"] = sum(timings.values())
+    report(1.0, "done")
+    return Plan(scenario, baseline, base_exp, optimal, opt_exp, route, speed, whales, field.name, timings)
+
+
+PlanFn = Callable[..., Plan]
+
+
+class Replanner:
+    """Plans in one background thread at a time; reports to ``state`` (``replan``, ``plan``, ``notice``).
+
+    ``on_plan(plan)`` runs in the planner thread before the plan is published
+    (the console uses it to rebuild its playback). ``cache`` (a
+    :class:`~mute_console.console.plan_cache.PlanCache`) returns a plan
+    planned before for the same inputs at once.
+    """
+
+    def __init__(
+        self,
+        state: TwinState,
+        env: Environment,
+        field: TransmissionLossField,
+        *,
+        on_plan: Callable[[Plan], None] | None = None,
+        cache: Any = None,
+        plan_fn: PlanFn = plan_with_progress,
+        progress_interval_s: float = 0.1,
+    ) -> None:
+        self.state = state
+        self.env = env
+        self.field = field
+        self.on_plan = on_plan
+        self.cache = cache
+        self.plan_fn = plan_fn
+        self.progress_interval_s = progress_interval_s
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self._cancel = threading.Event()
+        self.last_error: str = ""
+        self.last_duration_s: float = float("nan")
+
+    @property
+    def busy(self) -> bool:
+        t = self._thread
+        return t is not None and t.is_alive()
+
+    def start(self, scenario: Scenario, *, reason: str = "gui") -> bool:
+        """Plan ``scenario`` in the background; False (and a notice) if a replan is already running."""
+        with self._lock:
+            if self.busy:
+                self.state.notify("warning", "a replan is already running: cancel it first")
+                return False
+            self._cancel.clear()
+            self.state.set_replan(ReplanStatus("running", 0.0, "starting", reason))
+            self._thread = threading.Thread(
+                target=self._run, args=(scenario, reason), name="mute-replan", daemon=True
+            )
+            self._thread.start()
+        return True
+
+    def cancel(self) -> bool:
+        """Ask the running replan to stop at its next check; False if none is running."""
+        if not self.busy:
+            return False
+        self._cancel.set()
+        return True
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        """Block until the current replan (if any) ends; True if none is running any more."""
+        t = self._thread
+        if t is not None:
+            t.join(timeout_s)
+        return not self.busy
+
+    # ------------------------------------------------------------------ thread
+    def _run(self, scenario: Scenario, reason: str) -> None:
+        t0 = time.perf_counter()
+        last = [0.0]
+
+        def progress(fraction: float, message: str) -> None:
+            now = time.perf_counter()
+            if now - last[0] >= self.progress_interval_s or fraction in (0.0, 1.0):
+                last[0] = now
+                self.state.set_replan(ReplanStatus("running", fraction, message, reason))
+
+        try:
+            plan = self.cache.get(scenario, self.field) if self.cache is not None else None
+            if plan is None:
+                plan = self.plan_fn(
+                    scenario, self.env, self.field, progress=progress, cancelled=self._cancel.is_set
+                )
+                if self.cache is not None:
+                    self.cache.put(scenario, self.field, plan)
+        except ReplanCancelled:
+            msg = "replan cancelled: the previous plan stays"
+            self.state.set_replan(ReplanStatus("cancelled", 0.0, msg, reason))
+            self.state.notify("warning", msg)
+            return
+        except MuteError as exc:
+            msg = " ".join(str(exc).split("\n"))
+            self.last_error = msg
+            self.state.set_replan(ReplanStatus("failed", 0.0, msg, reason))
+            self.state.notify("error", f"replan failed, keeping the previous plan: {msg}")
+            return
+        except Exception as exc:  # a planner bug must not kill the console
+            log.exception("replan failed")
+            msg = f"{type(exc).__name__}: {exc}"
+            self.last_error = msg
+            self.state.set_replan(ReplanStatus("failed", 0.0, msg, reason))
+            self.state.notify("error", f"replan failed, keeping the previous plan: {msg}")
+            return
+        self.last_duration_s = time.perf_counter() - t0
+        if self.on_plan is not None:
+            self.on_plan(plan)
+        self.state.set_plan(plan)
+        done = (
+            f"new plan ({plan.speed.method.upper()}): "
+            f"J_s {plan.optimal_exposure.j_s_db:.2f} dB re 1 uPa^2 h, "
+            f"{plan.delta_j_s_db:+.2f} dB vs baseline, ETA {plan.optimal.eta_h:.2f} h"
+        )
+        self.state.set_replan(ReplanStatus("done", 1.0, done, reason))
+        self.state.notify("info", done)

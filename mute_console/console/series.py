@@ -1,0 +1,148 @@
+"""What the results panel plots: speed profiles, received levels, cumulative SEL and the J_s table.
+
+Built from a :class:`~mute_console.planning.plan.Plan` (both voyages, the
+followed one's levels) or from a recording (the recorded voyage, its logged
+levels and SEL, the J_s its first plan predicted). Times in h from
+departure, speeds in kn, levels dB re 1 uPa, SEL and J_s dB re 1 uPa^2 h.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mute_console.acoustics import metrics
+from mute_console.planning.plan import Plan
+from mute_console.sim.replay import Recording
+
+Which = Literal["optimal", "baseline"]
+
+
+@dataclass(frozen=True)
+class JsRow:
+    """One line of the J_s table (dB re 1 uPa^2 h); NaN when unknown."""
+
+    name: str
+    baseline_db: float
+    optimal_db: float
+
+    @property
+    def delta_db(self) -> float:
+        return self.optimal_db - self.baseline_db
+
+
+@dataclass(frozen=True)
+class ResultSeries:
+    """Everything the results panel shows for one voyage source."""
+
+    title: str
+    speed_t_h: NDArray[np.float64]
+    """Times of the speed samples (h), (k,)."""
+    speed_kn: dict[str, NDArray[np.float64]]
+    """Speed per voyage name (``baseline``, ``optimal`` or ``recorded``), each (k,)."""
+    t_h: NDArray[np.float64]
+    """Times of the level samples (h), (m,)."""
+    whale_ids: tuple[str, ...]
+    received_db: NDArray[np.float64]
+    """Broadband received level of the followed voyage (dB re 1 uPa), (n_whale, m)."""
+    cumulative_sel_db: NDArray[np.float64]
+    """Cumulative SEL of the followed voyage (dB re 1 uPa^2 h), (n_whale, m)."""
+    table: list[JsRow] = field(default_factory=list)
+    """J_s first, then one row per whale."""
+    followed: str = "optimal"
+
+    @property
+    def j_s(self) -> JsRow | None:
+        return self.table[0] if self.table else None
+
+    def table_markdown(self) -> str:
+        """The J_s table as markdown (dB re 1 uPa^2 h)."""
+
+        def fmt(v: float, sign: bool = False) -> str:
+            if not math.isfinite(v):
+                return "–"
+            return f"{v:+.2f}" if sign else f"{v:.2f}"
+
+        lines = ["| | baseline | optimal | Δ |", "|---|---:|---:|---:|"]
+        for row in self.table:
+            name = f"**{row.name}**" if row.name == "J_s" else row.name
+            lines.append(
+                f"| {name} | {fmt(row.baseline_db)} | {fmt(row.optimal_db)} | {fmt(row.delta_db, True)} |"
+            )
+        return "\n".join(lines)
+
+
+def _leg_steps(times_s: NDArray[np.float64], speeds: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+    """Step-shaped (t h, speed kn) for legs: each leg's speed at its start and end time."""
+    t = np.repeat(times_s / 3600.0, 2)[1:-1]
+    v = np.repeat(speeds, 2)
+    return t, v
+
+
+def series_from_plan(plan: Plan, which: Which = "optimal") -> ResultSeries:
+    """The results of a plan; the level plots follow the ``which`` voyage."""
+    b, o = plan.baseline, plan.optimal
+    tb, vb = _leg_steps(b.times_s, b.speeds_kn)
+    to, vo = _leg_steps(o.times_s, o.speeds_kn)
+    if tb.shape != to.shape or not np.allclose(tb, to):
+        vo = np.interp(tb, to, vo)
+    exposure = plan.optimal_exposure if which == "optimal" else plan.baseline_exposure
+    ids = tuple(f"W{i + 1}" for i in range(exposure.sel_db.size))
+    rows = [JsRow("J_s", plan.baseline_exposure.j_s_db, plan.optimal_exposure.j_s_db)]
+    rows += [
+        JsRow(w, float(sb), float(so))
+        for w, sb, so in zip(ids, plan.baseline_exposure.sel_db, plan.optimal_exposure.sel_db, strict=True)
+    ]
+    method = plan.speed.method.upper()
+    return ResultSeries(
+        title=f"{plan.scenario.name}: {plan.route.planner} route + {method} speeds ({plan.field_name} TL)",
+        speed_t_h=tb,
+        speed_kn={"baseline": vb, "optimal": vo},
+        t_h=exposure.times_s / 3600.0,
+        whale_ids=ids,
+        received_db=exposure.received_db,
+        cumulative_sel_db=exposure.cumulative_sel_db,
+        table=rows,
+        followed=which,
+    )
+
+
+def series_from_recording(rec: Recording) -> ResultSeries:
+    """The results of a recording: the recorded voyage, logged levels, SEL; J_s vs the plan's prediction."""
+    order = np.argsort(rec.ship_times_s, kind="stable")
+    logged = rec.final_sel_db
+    planned = _planned(rec)
+    rows = [JsRow("J_s", planned.get("baseline_j_s", math.nan), float(metrics.mean_sel_db(logged)))]
+    for w, wid in enumerate(rec.whale_ids):
+        rows.append(JsRow(wid, planned.get(f"baseline_{wid}", math.nan), float(logged[w])))
+    return ResultSeries(
+        title=f"recording {Path(rec.path).name} ({rec.propagation or 'unknown'} TL)",
+        speed_t_h=rec.ship_times_s[order] / 3600.0,
+        speed_kn={"recorded": rec.ship_speed_kn[order]},
+        t_h=rec.times_s / 3600.0,
+        whale_ids=rec.whale_ids,
+        received_db=rec.received_db,
+        cumulative_sel_db=rec.cumulative_sel_db,
+        table=rows,
+        followed="recorded",
+    )
+
+
+def _planned(rec: Recording) -> dict[str, float]:
+    """Baseline J_s and per-whale SEL of the recording's first plan (the reference for the table)."""
+    if not rec.plan_summaries:
+        return {}
+    summary = rec.plan_summaries[0].get("summary", {})
+    out: dict[str, float] = {}
+    base = summary.get("baseline", {})
+    if isinstance(base.get("j_s_db"), int | float):
+        out["baseline_j_s"] = float(base["j_s_db"])
+    for wid, sides in (summary.get("per_whale_sel_db") or {}).items():
+        if isinstance(sides, dict) and isinstance(sides.get("baseline"), int | float):
+            out[f"baseline_{wid}"] = float(sides["baseline"])
+    return out

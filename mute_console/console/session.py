@@ -1,0 +1,354 @@
+"""One operator console's state: the voyage being looked at, its time, replanning and replay.
+
+A :class:`ConsoleSession` wraps the shared
+:class:`~mute_console.sim.state.TwinState` (which every browser tab, the
+ROS 2 bridge and the simulation share) and adds what the console needs:
+
+* the voyage source being shown: the active plan's playback (A1's
+  :class:`~mute_console.sim.playback.Playback`, optimal or baseline voyage) or
+  a recording (:class:`~mute_console.console.replay_source.RecordedVoyage`);
+* :meth:`ConsoleSession.scrub`: put the ship and whales of time ``t`` (s
+  from departure) into the state, so every view follows;
+* :meth:`ConsoleSession.replan`: the scenario with the operator's
+  constraints (ETA, speed bounds, from the state) and planner options,
+  planned in the background by a :class:`~mute_console.console.replan.Replanner`;
+  in live mode the request goes to the simulation's planner instead;
+* the result series and route lines the results panel and the scene draw.
+
+Nothing here imports viser.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
+from mute_console.console.plan_cache import PlanCache
+from mute_console.console.replan import Optimizer, Replanner, WhaleMotion, WhatIf, scenario_with
+from mute_console.console.replay_source import RecordedVoyage
+from mute_console.console.series import ResultSeries, Which, series_from_plan, series_from_recording
+from mute_console.data.environment import Environment, load_environment
+from mute_console.errors import MuteError
+from mute_console.planning.plan import Plan
+from mute_console.scenario import Scenario, load_scenario, parse_scenario
+from mute_console.sim.state import ReplanStatus, ShipState, TwinState, WhalesState
+
+log = logging.getLogger(__name__)
+
+Mode = Literal["plan", "replay", "live"]
+
+
+class VoyageSource(Protocol):
+    """Ship and whales at any time of a voyage (s from departure)."""
+
+    def at(self, t_s: float) -> tuple[ShipState, WhalesState]: ...
+
+
+@dataclass(frozen=True)
+class RouteLine:
+    """A voyage drawn in the scene: positions (UTM m, (k, 2)) and the speed of each segment (kn, (k-1,))."""
+
+    name: str
+    xy_m: NDArray[np.float64]
+    speed_kn: NDArray[np.float64]
+
+
+@dataclass
+class PlannerOptions:
+    """The what-if settings that are not voyage constraints (those live in the shared state)."""
+
+    optimizer: Optimizer | None = None
+    """None: the scenario's own (``optimizer.speed_optimizer``)."""
+    time_budget_s: float | None = None
+    whale_motion: WhaleMotion | None = None
+
+
+class _PlanPlayback:
+    """A1's Playback of a plan with the voyage's time span (s)."""
+
+    def __init__(self, plan: Plan, field: TransmissionLossField, which: Which) -> None:
+        from mute_console.acoustics.bands import STANDARD_BANDS
+        from mute_console.sim.playback import Playback
+
+        # The plan's own exposure is the field's when it was planned in it with the standard bands;
+        # otherwise the playback recomputes it in the console's field.
+        same = plan.field_name == field.name and len(field.bands) == len(STANDARD_BANDS)
+        self.playback = Playback.from_plan(plan, field=None if same else field, which=which)
+        self.t_start_s = self.playback.start_s
+        self.t_end_s = self.playback.end_s
+        self.label = f"{plan.scenario.name} {which} voyage"
+
+    def at(self, t_s: float) -> tuple[ShipState, WhalesState]:
+        return self.playback.at(t_s)
+
+
+class ConsoleSession:
+    """The console's view of one twin (see the module doc); thread-safe."""
+
+    def __init__(
+        self,
+        state: TwinState | None = None,
+        *,
+        env: Environment | None = None,
+        field: TransmissionLossField | None = None,
+        plan_cache: PlanCache | None = None,
+        which: Which = "optimal",
+    ) -> None:
+        self.state = state or TwinState()
+        self.env = env or load_environment()
+        self.field = field or field_by_name("auto")
+        self.options = PlannerOptions()
+        self.which: Which = which
+        self.mode: Mode = "plan"
+        self.recording: RecordedVoyage | None = None
+        self._voyage: Any = None
+        self._t = 0.0
+        self._lock = threading.RLock()
+        self._listeners: list[Callable[[ConsoleSession], None]] = []
+        self.replanner = Replanner(self.state, self.env, self.field, cache=plan_cache)
+        self.state.subscribe("plan", self._on_plan)
+
+    # ---------------------------------------------------------- listeners
+    def on_voyage_changed(self, callback: Callable[[ConsoleSession], None]) -> None:
+        """Call ``callback(session)`` whenever the voyage shown changes (new plan, recording, which)."""
+        self._listeners.append(callback)
+
+    def refresh(self) -> None:
+        """Tell the views that what drives the console changed (e.g. a live twin was attached)."""
+        self._changed()
+
+    def _changed(self) -> None:
+        for cb in list(self._listeners):
+            try:
+                cb(self)
+            except Exception:
+                log.exception("console voyage listener failed")
+
+    # ------------------------------------------------------------ scenario
+    def open_scenario(
+        self,
+        scenario: Scenario | str | Path,
+        *,
+        whale_count: int | None = None,
+        whale_seed: int | None = None,
+        plan: bool = True,
+    ) -> Scenario:
+        """Show a scenario (file or object), optionally with another whale count/seed; plan it if ``plan``."""
+        sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+        if whale_count is not None or whale_seed is not None:
+            sc = scenario_with(sc, WhatIf(whale_count=whale_count, whale_seed=whale_seed))
+        self.replanner.cancel()
+        self.replanner.wait(30.0)
+        with self._lock:
+            self.mode = "plan"
+            self.recording = None
+            self._voyage = None
+            self._t = 0.0
+        self.state.set_scenario(sc)
+        self.state.set_plan(None)
+        if plan:
+            self.replan(reason="scenario opened")
+        return sc
+
+    def planning_scenario(self) -> Scenario:
+        """The scenario with the state's constraints and :attr:`options` applied (validated)."""
+        sc = self.state.scenario
+        if sc is None:
+            raise MuteError("no scenario loaded")
+        o = self.options
+        what_if = WhatIf.from_constraints(
+            self.state.constraints,
+            optimizer=o.optimizer,
+            time_budget_s=o.time_budget_s,
+            whale_motion=o.whale_motion,
+        )
+        return scenario_with(sc, what_if)
+
+    # ------------------------------------------------------------- planning
+    def replan(self, reason: str = "gui") -> bool:
+        """Plan the what-if scenario in the background (live: ask the simulation); False if refused."""
+        if self.mode == "replay":
+            self.state.notify("warning", "replay mode: open a scenario to plan")
+            return False
+        try:
+            sc = self.planning_scenario()
+        except MuteError as exc:
+            msg = " ".join(str(exc).split("\n"))
+            self.state.set_replan(ReplanStatus("failed", 0.0, msg, reason))
+            self.state.notify("error", f"cannot replan, keeping the previous plan: {msg}")
+            return False
+        if self.mode == "live":
+            self.state.request_replan(reason)
+            return True
+        return self.replanner.start(sc, reason=reason)
+
+    def cancel_replan(self) -> bool:
+        return self.replanner.cancel()
+
+    def set_constraints(self, **changes: float) -> bool:
+        """Change ETA (h) / speed bounds (kn) in the shared state; a bad value is a notice, not a change."""
+        try:
+            self.state.set_constraints(**changes)
+        except MuteError as exc:
+            self.state.notify("error", str(exc))
+            return False
+        return True
+
+    def _on_plan(self, _topic: str, plan: Any) -> None:
+        if plan is None or self.mode != "plan":
+            if plan is not None:
+                self._changed()
+            return
+        self._adopt(plan)
+
+    def _adopt(self, plan: Plan) -> None:
+        voyage = _PlanPlayback(plan, self.field, self.which)
+        with self._lock:
+            self._voyage = voyage
+            t = float(np.clip(self._t, voyage.t_start_s, voyage.t_end_s))
+        self.scrub(t)
+        self._changed()
+
+    def set_which(self, which: Which) -> None:
+        """Follow the optimal or the baseline voyage of the plan."""
+        if which not in ("optimal", "baseline"):
+            raise MuteError(f"unknown voyage {which!r}; choose optimal or baseline")
+        self.which = which
+        plan = self.state.plan
+        if plan is not None and self.mode == "plan":
+            self._adopt(plan)
+
+    # ------------------------------------------------------------- replay
+    def open_recording(self, path: str | Path) -> RecordedVoyage:
+        """Show a recording: the recorded ship, whales, levels and SEL (``mute serve --replay``)."""
+        voyage = RecordedVoyage.from_file(path)
+        self.replanner.cancel()
+        doc = voyage.recording.scenario
+        scenario: Scenario | None = None
+        if doc:
+            try:
+                scenario = parse_scenario(doc, source=f"scenario of {Path(path).name}")
+            except MuteError as exc:
+                log.warning("recording's scenario does not validate: %s", exc)
+        with self._lock:
+            self.mode = "replay"
+            self.recording = voyage
+            self._voyage = voyage
+            self._t = voyage.t_start_s
+        if scenario is not None:
+            self.state.set_scenario(scenario)
+        if voyage.recording.truncated:
+            self.state.notify("warning", f"{Path(path).name} is truncated: {voyage.recording.problem}")
+        self.scrub(voyage.t_start_s)
+        self._changed()
+        return voyage
+
+    def go_live(self) -> None:
+        """Let the simulation (or the ROS bridge) drive the ship and whales; scrubbing is off."""
+        with self._lock:
+            self.mode = "live"
+            self._voyage = None
+        self._changed()
+
+    # --------------------------------------------------------------- time
+    @property
+    def has_voyage(self) -> bool:
+        return self._voyage is not None
+
+    @property
+    def t_s(self) -> float:
+        """Time shown (s from departure)."""
+        return self.state.clock if self.mode == "live" else self._t
+
+    @property
+    def t_start_s(self) -> float:
+        v = self._voyage
+        return float(v.t_start_s) if v is not None else 0.0
+
+    @property
+    def t_end_s(self) -> float:
+        v = self._voyage
+        if v is not None:
+            return float(v.t_end_s)
+        c = self.state.constraints
+        return c.eta_h * 3600.0 if c is not None else 0.0
+
+    def scrub(self, t_s: float) -> tuple[ShipState, WhalesState] | None:
+        """Show time ``t_s`` (s, clamped to the voyage): ship and whales into the state; None if nothing."""
+        if not math.isfinite(t_s):
+            raise MuteError(f"time must be a finite number of seconds, got {t_s!r}")
+        with self._lock:
+            voyage = self._voyage
+            if voyage is None or self.mode == "live":
+                return None
+            t = float(np.clip(t_s, voyage.t_start_s, voyage.t_end_s))
+            ship, whales = voyage.at(t)
+            self._t = t
+        self.state.set_clock(t)
+        self.state.set_ship(ship)
+        self.state.set_whales(whales)
+        return ship, whales
+
+    def whale_trails(self, t_s: float, span_s: float = 3600.0, n: int = 13) -> NDArray[np.float64] | None:
+        """Whale positions (UTM m, (n_whale, n, 2)) over the ``span_s`` before ``t_s``; None if unknown.
+
+        Taken from the voyage shown (plan or recording) at ``n`` times; None in
+        live mode (the scene keeps its own history there) or without a voyage.
+        """
+        voyage = self._voyage
+        if voyage is None or self.mode == "live" or n < 2:
+            return None
+        times = np.linspace(max(t_s - span_s, voyage.t_start_s), t_s, n)
+        states = [voyage.at(float(t))[1] for t in times]
+        ids = states[-1].ids
+        out = np.full((len(ids), n, 2), np.nan)
+        for k, w in enumerate(states):
+            index = {wid: i for i, wid in enumerate(w.ids)}
+            for r, wid in enumerate(ids):
+                if wid in index:
+                    out[r, k] = w.xy_m[index[wid]]
+        return out
+
+    # -------------------------------------------------------------- views
+    def results(self) -> ResultSeries | None:
+        """What the results panel plots for the voyage shown."""
+        if self.mode == "replay" and self.recording is not None:
+            return series_from_recording(self.recording.recording)
+        plan = self.state.plan
+        return series_from_plan(plan, self.which) if plan is not None else None
+
+    def route_lines(self) -> list[RouteLine]:
+        """Voyages to draw: the plan's baseline and optimal, or the recorded track and its planned route."""
+        if self.mode == "replay" and self.recording is not None:
+            rec = self.recording.recording
+            order = np.argsort(rec.ship_times_s, kind="stable")
+            xy = rec.ship_xy_m[order]
+            v = rec.ship_speed_kn[order]
+            lines = [RouteLine("recorded", xy, 0.5 * (v[:-1] + v[1:]) if v.size > 1 else v[:0])]
+            if rec.routes:
+                _, rt, rxy = rec.routes[-1]
+                dist = np.linalg.norm(np.diff(rxy, axis=0), axis=1)
+                dt = np.diff(rt)
+                speed = np.where(dt > 0, dist / np.where(dt > 0, dt, 1.0) / 0.514444, np.nan)
+                lines.append(RouteLine("planned", rxy, speed))
+            return lines
+        plan = self.state.plan
+        if plan is None:
+            return []
+        return [
+            RouteLine("baseline", plan.baseline.xy_m, plan.baseline.speeds_kn),
+            RouteLine("optimal", plan.optimal.xy_m, plan.optimal.speeds_kn),
+        ]
+
+    def close(self) -> None:
+        self.replanner.cancel()
+        self.replanner.wait(10.0)

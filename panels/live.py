@@ -1,0 +1,93 @@
+"""Live / replay panel: what drives the console (plan, recording, live twin) and opening recordings.
+
+In replay mode the ship, whales, levels and SEL are the recording's
+(``mute serve --replay FILE`` or the Open button); in live mode (``--ros``
+or ``--live``) the simulation, and through the ROS 2 bridge external
+topics, move them, and What-if changes go to the twin's planner.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import viser
+
+from mute_console.errors import MuteError
+
+if TYPE_CHECKING:
+    from scene.app import ConsoleApp
+
+
+def mode_markdown(app: ConsoleApp) -> str:
+    """One paragraph on what drives the console now."""
+    s = app.session
+    if s.mode == "replay" and s.recording is not None:
+        rec = s.recording.recording
+        state = "complete" if rec.complete and not rec.truncated else f"truncated ({rec.problem})"
+        return (
+            f"**replay** of `{Path(rec.path).name}`: {rec.times_s.size} whale samples, "
+            f"{rec.ship_times_s.size} ship fixes, whales {', '.join(rec.whale_ids) or '–'}; "
+            f"{state}; propagation {rec.propagation or 'unknown'}"
+        )
+    if s.mode == "live":
+        live = app.live
+        what = getattr(live, "description", "live twin")
+        return f"**live**: {what}; What-if changes go to the twin's planner"
+    plan = s.state.plan
+    if plan is None:
+        return "**planning**: no plan yet"
+    return f"**plan** of {plan.scenario.name}: scrub with the timeline, replan with What-if"
+
+
+@dataclass
+class LivePanel:
+    mode: viser.GuiMarkdownHandle
+    recording: viser.GuiDropdownHandle[str] | None
+    open: viser.GuiButtonHandle | None
+    back: viser.GuiButtonHandle
+
+
+def install(server: viser.ViserServer, app: ConsoleApp) -> LivePanel:
+    session = app.session
+    files = {p.name: p for p in sorted(Path(app.recordings_dir).glob("*.mcap"))}
+    with server.gui.add_folder("Live / replay", expand_by_default=False):
+        mode = server.gui.add_markdown(mode_markdown(app))
+        recording = open_button = None
+        if files:
+            recording = server.gui.add_dropdown("Recording", list(files))
+            open_button = server.gui.add_button("Open recording")
+        back = server.gui.add_button("Back to scenario", hint="plan the current scenario again")
+    panel = LivePanel(mode, recording, open_button, back)
+
+    if open_button is not None and recording is not None:
+
+        @open_button.on_click
+        def _(_event: viser.GuiEvent) -> None:
+            try:
+                session.open_recording(files[recording.value])
+            except MuteError as exc:
+                session.state.notify("error", " ".join(str(exc).split("\n")))
+
+    @back.on_click
+    def _(_event: viser.GuiEvent) -> None:
+        sc = session.state.scenario
+        if sc is None:
+            session.state.notify("warning", "no scenario to go back to: pick one in the Scenario panel")
+            return
+        if session.mode == "live":
+            session.state.notify("warning", "live mode: the twin drives the console")
+            return
+        session.open_scenario(sc)
+
+    def show(_s: Any = None) -> None:
+        mode.content = mode_markdown(app)
+        back.disabled = session.mode == "live"
+        if open_button is not None:
+            open_button.disabled = session.mode == "live"
+
+    session.on_voyage_changed(show)
+    session.state.subscribe("plan", lambda _t, _p: show())
+    show()
+    return panel

@@ -1,0 +1,124 @@
+"""Bathymetry and land: the static 3D map, sent once.
+
+The seabed is a trimesh mesh of the merged bathymetry grid (subsampled to
+``stride`` cells), coloured with cmocean ``deep`` by depth (m) and drawn at
+true depth; the vertical exaggeration is the node's z scale, so changing it
+sends one small message, never the mesh again. Land is the GSHHG coastline
+clipped to the grid, simplified and triangulated, flat just above the sea
+surface.
+"""
+
+from __future__ import annotations
+
+import cmocean
+import numpy as np
+import shapely
+import trimesh
+import viser
+from numpy.typing import NDArray
+
+from mute_console.data.bathymetry import BathymetryGrid
+from mute_console.data.coastline import Coastline
+from scene.frame import M_PER_UNIT, SceneFrame
+
+LAND_RGB: tuple[int, int, int] = (128, 138, 110)
+DEPTH_CMAP_START = 0.2
+"""Shallowest colour used of cmocean ``deep`` (its lightest end is nearly white)."""
+LAND_Z_KM = 0.02
+"""Land is drawn this far above the sea surface (km) so it hides the coastal seabed."""
+
+
+def depth_colours(depth_m: NDArray[np.float64], max_depth_m: float) -> NDArray[np.uint8]:
+    """RGBA (uint8) of cmocean ``deep`` for depths 0..``max_depth_m`` (m, square-root stretch), (..., 4)."""
+    frac = np.clip(np.sqrt(np.asarray(depth_m, dtype=float) / max(max_depth_m, 1.0)), 0.0, 1.0)
+    frac = DEPTH_CMAP_START + (1.0 - DEPTH_CMAP_START) * frac
+    return (np.asarray(cmocean.cm.deep(frac)) * 255).round().astype(np.uint8)
+
+
+def bathymetry_arrays(
+    grid: BathymetryGrid, frame: SceneFrame, stride: int = 5
+) -> tuple[NDArray[np.float32], NDArray[np.uint32], NDArray[np.uint8]]:
+    """Vertices (km, z at true depth), faces and RGBA colours of the seabed mesh.
+
+    Every ``stride``-th grid cell is a vertex (land at 0 m depth); quads whose
+    four corners are all land are left out (the land layer covers them).
+    """
+    if stride < 1:
+        raise ValueError("stride must be >= 1")
+    xs, ys = grid.x[::stride], grid.y[::stride]
+    depth = np.where(grid.land, 0.0, grid.depth.astype(float))[::stride, ::stride]
+    land = grid.land[::stride, ::stride]
+    ny, nx = depth.shape
+    X, Y = np.meshgrid(xs, ys)
+    xy = frame.xy(X, Y).reshape(-1, 2)
+    vertices = np.column_stack([xy, -depth.reshape(-1) / M_PER_UNIT]).astype(np.float32)
+    idx = np.arange(ny * nx).reshape(ny, nx)
+    a, b = idx[:-1, :-1], idx[:-1, 1:]
+    c, d = idx[1:, :-1], idx[1:, 1:]
+    all_land = land[:-1, :-1] & land[:-1, 1:] & land[1:, :-1] & land[1:, 1:]
+    keep = ~all_land
+    tri1 = np.stack([a[keep], b[keep], d[keep]], axis=-1)
+    tri2 = np.stack([a[keep], d[keep], c[keep]], axis=-1)
+    faces = np.concatenate([tri1, tri2]).astype(np.uint32)
+    colours = depth_colours(depth.reshape(-1), float(grid.max_depth_m))
+    return vertices, faces, colours
+
+
+def bathymetry_mesh(grid: BathymetryGrid, frame: SceneFrame, stride: int = 5) -> trimesh.Trimesh:
+    """The seabed as a vertex-coloured :class:`trimesh.Trimesh` (see :func:`bathymetry_arrays`)."""
+    vertices, faces, colours = bathymetry_arrays(grid, frame, stride)
+    return trimesh.Trimesh(vertices=vertices, faces=faces, vertex_colors=colours, process=False)
+
+
+def land_arrays(
+    coastline: Coastline, grid: BathymetryGrid, frame: SceneFrame, simplify_m: float = 150.0
+) -> tuple[NDArray[np.float32], NDArray[np.uint32]]:
+    """Vertices (km, at :data:`LAND_Z_KM`) and faces of the land inside the grid, triangulated."""
+    x0, x1, y0, y1 = grid.extent_xy
+    land = shapely.intersection(coastline.land_utm, shapely.box(x0, y0, x1, y1))
+    land = shapely.simplify(land, simplify_m, preserve_topology=True)
+    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(land))
+    if tris.size == 0:
+        return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)
+    ring = shapely.get_coordinates(shapely.get_exterior_ring(tris)).reshape(len(tris), 4, 2)[:, :3]
+    pts, inverse = np.unique(ring.reshape(-1, 2).round(1), axis=0, return_inverse=True)
+    faces = inverse.reshape(-1, 3)
+    # Counter-clockwise seen from above, so the front faces point up.
+    p = pts[faces]
+    cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
+        p[:, 2, 0] - p[:, 0, 0]
+    )
+    faces = np.where((cross < 0)[:, None], faces[:, [0, 2, 1]], faces)
+    vertices = frame.xyz(pts[:, 0], pts[:, 1], LAND_Z_KM).astype(np.float32)
+    return vertices, faces.astype(np.uint32)
+
+
+class BathymetryLayer:
+    """The seabed mesh and the land, added once; :meth:`set_exaggeration` rescales z only."""
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        grid: BathymetryGrid,
+        coastline: Coastline,
+        frame: SceneFrame,
+        *,
+        exaggeration: float = 10.0,
+        stride: int = 5,
+    ) -> None:
+        self.exaggeration = float(exaggeration)
+        mesh = bathymetry_mesh(grid, frame, stride)
+        self.n_vertices = int(mesh.vertices.shape[0])
+        self.seabed = server.scene.add_mesh_trimesh(
+            "/map/seabed", mesh, scale=(1.0, 1.0, self.exaggeration), cast_shadow=False, receive_shadow=False
+        )
+        vertices, faces = land_arrays(coastline, grid, frame)
+        self.land = server.scene.add_mesh_simple(
+            "/map/land", vertices, faces, color=LAND_RGB, flat_shading=True, side="double",
+            cast_shadow=False, receive_shadow=False,
+        )  # fmt: skip
+
+    def set_exaggeration(self, exaggeration: float) -> None:
+        """Draw depths ``exaggeration`` times deeper (one scale message)."""
+        self.exaggeration = float(exaggeration)
+        self.seabed.scale = (1.0, 1.0, self.exaggeration)

@@ -1,0 +1,111 @@
+"""The whales: one batched mesh (positions and colours updated in place), labels and trails.
+
+Whales are drawn at their depth (times the vertical exaggeration), coloured
+by their broadband received level on the noise overlay's colour scale, and
+labelled with their id and level (dB re 1 uPa). A trail shows where each
+was over the last hour.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+import viser
+from numpy.typing import NDArray
+
+from mute_console.sim.state import WhalesState
+from scene.frame import SceneFrame, depth_z
+from scene.noise import level_colours
+
+WHALE_RADIUS_KM = 0.6
+TRAIL_RGB = (240, 240, 255)
+
+
+def whale_positions(whales: WhalesState, frame: SceneFrame, exaggeration: float) -> NDArray[np.float32]:
+    """Scene positions (n, 3) in km of the whales, z at their exaggerated depth."""
+    xy = np.asarray(whales.xy_m, dtype=float).reshape(-1, 2)
+    z = depth_z(whales.depth_m, exaggeration)
+    return frame.xyz(xy[:, 0], xy[:, 1], z).astype(np.float32)
+
+
+def trail_segments(trails: NDArray[np.float64], frame: SceneFrame, z_km: float = 0.06) -> NDArray[np.float32]:
+    """Trails (n_whale, k, 2) in UTM m as line segments (n_whale * (k-1), 2, 3) at the surface."""
+    if trails.ndim != 3 or trails.shape[1] < 2:
+        return np.zeros((0, 2, 3), np.float32)
+    p = frame.xyz(trails[..., 0], trails[..., 1], z_km)
+    segs = np.stack([p[:, :-1], p[:, 1:]], axis=2).reshape(-1, 2, 3)
+    ok = np.isfinite(segs).all(axis=(1, 2))
+    return segs[ok].astype(np.float32)
+
+
+class WhalesLayer:
+    """Whale markers, labels and trails; :meth:`update` applies a :class:`WhalesState`."""
+
+    def __init__(self, server: viser.ViserServer, frame: SceneFrame) -> None:
+        self.server = server
+        self.frame = frame
+        sphere = trimesh.creation.icosphere(subdivisions=2, radius=WHALE_RADIUS_KM)
+        self._vertices = np.asarray(sphere.vertices, np.float32)
+        self._faces = np.asarray(sphere.faces, np.uint32)
+        self.markers: viser.BatchedMeshHandle | None = None
+        self.labels: dict[str, viser.LabelHandle] = {}
+        self.trails = server.scene.add_line_segments(
+            "/voyage/whales/trails", np.zeros((1, 2, 3), np.float32), TRAIL_RGB,
+            thickness=1.5, thickness_units="screen", visible=False,
+        )  # fmt: skip
+        self.level_range_db: tuple[float, float] = (90.0, 150.0)
+        self.exaggeration = 10.0
+        self.last: WhalesState | None = None
+
+    def update(self, whales: WhalesState | None, trails: NDArray[np.float64] | None = None) -> None:
+        self.last = whales
+        if whales is None or whales.n == 0:
+            if self.markers is not None:
+                self.markers.visible = False
+            for h in self.labels.values():
+                h.visible = False
+            self.trails.visible = False
+            return
+        pos = whale_positions(whales, self.frame, self.exaggeration)
+        colours = level_colours(np.asarray(whales.received_db, dtype=float), *self.level_range_db)[:, :3]
+        n = whales.n
+        if self.markers is None or self.markers.batched_positions.shape[0] != n:
+            if self.markers is not None:
+                self.markers.remove()
+            self.markers = self.server.scene.add_batched_meshes_simple(
+                "/voyage/whales/markers", self._vertices, self._faces,
+                batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)), batched_positions=pos,
+                batched_colors=colours, lod="off", cast_shadow=False, receive_shadow=False,
+            )  # fmt: skip
+        else:
+            self.markers.batched_positions = pos
+            self.markers.batched_colors = colours
+            self.markers.visible = True
+        for wid in list(self.labels):
+            if wid not in whales.ids:
+                self.labels.pop(wid).remove()
+        for i, wid in enumerate(whales.ids):
+            text = f"{wid} {whales.received_db[i]:.0f} dB"
+            p = (float(pos[i, 0]), float(pos[i, 1]), 0.5)
+            h = self.labels.get(wid)
+            if h is None:
+                self.labels[wid] = self.server.scene.add_label(
+                    f"/voyage/whales/label_{wid}", text, position=p, font_screen_scale=0.7,
+                    anchor="bottom-center",
+                )  # fmt: skip
+            else:
+                h.text = text
+                h.position = p
+                h.visible = True
+        if trails is not None:
+            segs = trail_segments(trails, self.frame)
+            if len(segs):
+                self.trails.points = segs
+                self.trails.visible = True
+            else:
+                self.trails.visible = False
+
+    def set_exaggeration(self, exaggeration: float) -> None:
+        self.exaggeration = float(exaggeration)
+        if self.last is not None:
+            self.update(self.last)

@@ -1,0 +1,131 @@
+"""Headless what-if replanning: new plans, infeasible requests, cancelling, the plan cache."""
+
+from __future__ import annotations
+
+import pytest
+
+from mute_console.console.plan_cache import PlanCache
+from mute_console.console.replan import WhatIf, plan_with_progress, scenario_with
+from mute_console.console.session import ConsoleSession
+from mute_console.errors import MuteError
+from mute_console.planning.plan import Plan
+from mute_console.sim.state import Notice, ReplanStatus
+
+
+def _wait_replan(session: ConsoleSession, timeout_s: float = 120.0) -> ReplanStatus:
+    assert session.replanner.wait(timeout_s), "replan did not finish"
+    return session.state.replan
+
+
+@pytest.fixture()
+def session(env, field, plan: Plan) -> ConsoleSession:
+    s = ConsoleSession(env=env, field=field)
+    s.open_scenario(plan.scenario, plan=False)
+    s.state.set_plan(plan)
+    yield s
+    s.close()
+
+
+def test_plan_with_progress_is_plan_scenario_with_progress(scenario, env, field, plan: Plan) -> None:
+    seen: list[tuple[float, str]] = []
+    mine = plan_with_progress(scenario, env, field, progress=lambda f, m: seen.append((f, m)))
+    assert mine.optimal_exposure.j_s_db == pytest.approx(plan.optimal_exposure.j_s_db, abs=1e-9)
+    assert mine.baseline_exposure.j_s_db == pytest.approx(plan.baseline_exposure.j_s_db, abs=1e-9)
+    fractions = [f for f, _ in seen]
+    assert fractions[0] == 0.0 and fractions[-1] == 1.0
+    assert fractions == sorted(fractions)
+
+
+def test_replan_with_a_new_eta_publishes_a_new_plan(session: ConsoleSession, plan: Plan) -> None:
+    notices: list[Notice] = []
+    plans: list[Plan] = []
+    session.state.subscribe("notice", lambda _t, n: notices.append(n))
+    session.state.subscribe("plan", lambda _t, p: plans.append(p))
+    new_eta = round(plan.optimal.eta_h - 0.6, 2)
+    assert session.set_constraints(eta_h=new_eta)
+    assert session.replan(reason="test")
+    status = _wait_replan(session)
+    assert status.state == "done", status.message
+    new = session.state.plan
+    assert plans[-1] is new and new is not plan
+    assert new.optimal.eta_h == pytest.approx(new_eta)
+    assert new.optimal_exposure.j_s_db != pytest.approx(plan.optimal_exposure.j_s_db, abs=1e-3)
+    assert notices[-1].level == "info" and f"{new.optimal_exposure.j_s_db:.2f}" in notices[-1].message
+    # the session now scrubs the new voyage
+    assert session.t_end_s == pytest.approx(new_eta * 3600.0)
+    assert session.results().j_s.optimal_db == pytest.approx(new.optimal_exposure.j_s_db)
+
+
+def test_infeasible_eta_keeps_the_previous_plan(session: ConsoleSession, plan: Plan) -> None:
+    notices: list[Notice] = []
+    session.state.subscribe("notice", lambda _t, n: notices.append(n))
+    session.set_constraints(eta_h=2.0)  # valid on its own, but 156.91 NM in 2 h needs 78 kn
+    assert not session.replan(reason="test")
+    assert session.state.plan is plan
+    assert session.state.replan.state == "failed"
+    assert notices[-1].level == "error" and "infeasible" in notices[-1].message
+    assert "keeping the previous plan" in notices[-1].message
+
+
+def test_cancel_stops_the_replan_and_keeps_the_plan(session: ConsoleSession, plan: Plan) -> None:
+    session.options.optimizer = "ga"
+    session.options.time_budget_s = 600.0
+    statuses: list[ReplanStatus] = []
+    cancelled: list[bool] = []
+
+    def on_status(_t: str, st: ReplanStatus) -> None:
+        statuses.append(st)
+        if st.state == "running" and st.message.startswith("GA generation") and not cancelled:
+            cancelled.append(session.cancel_replan())  # the operator presses Cancel mid-GA
+
+    session.state.subscribe("replan", on_status)
+    assert session.replan(reason="test")
+    assert not session.replan(reason="again")  # one replan at a time
+    status = _wait_replan(session)
+    assert cancelled == [True]
+    assert status.state == "cancelled"
+    assert session.state.plan is plan
+    progress = [s.progress for s in statuses if s.state == "running"]
+    assert progress == sorted(progress) and 0.45 <= progress[-1] < 1.0
+
+
+def test_scenario_with_applies_and_validates_changes(scenario, make_scenario) -> None:
+    sc = scenario_with(scenario, WhatIf(eta_h=11.0, speed_max_kn=15.0, optimizer="ga", whale_motion="ou",
+                                        whale_count=3, whale_seed=9, time_budget_s=5.0))  # fmt: skip
+    assert (sc.voyage.eta_h, sc.ship.speed_max_kn, sc.optimizer.speed_optimizer) == (11.0, 15.0, "ga")
+    assert (sc.whales.motion, sc.whales.count, sc.whales.seed, sc.optimizer.time_budget_s) == (
+        "ou",
+        3,
+        9,
+        5.0,
+    )
+    with pytest.raises(MuteError, match="speed_min_kn"):
+        scenario_with(scenario, WhatIf(speed_min_kn=17.0))
+    fixed = make_scenario("C1M1")
+    assert scenario_with(fixed, WhatIf(whale_count=4)).whales.n_whales == 1  # fixed whales stay
+
+
+def test_plan_cache_round_trip(tmp_path, scenario, field, plan: Plan) -> None:
+    cache = PlanCache(tmp_path)
+    assert cache.get(scenario, field) is None
+    cache.put(scenario, field, plan)
+    back = cache.get(scenario, field)
+    assert back is not None and back.optimal_exposure.j_s_db == plan.optimal_exposure.j_s_db
+    other = scenario_with(scenario, WhatIf(eta_h=11.0))
+    assert cache.key(other, field) != cache.key(scenario, field)
+    assert cache.get(other, field) is None
+    cache.path(other, field).write_bytes(b"not a pickle")
+    assert cache.get(other, field) is None
+
+
+def test_cached_plan_is_used_by_the_replanner(tmp_path, env, field, scenario, plan: Plan) -> None:
+    cache = PlanCache(tmp_path)
+    cache.put(scenario, field, plan)
+    s = ConsoleSession(env=env, field=field, plan_cache=cache)
+    try:
+        s.open_scenario(scenario)
+        assert _wait_replan(s).state == "done"
+        assert s.state.plan.optimal_exposure.j_s_db == plan.optimal_exposure.j_s_db
+        assert s.state.plan.timings_s == plan.timings_s  # the stored plan, not a new one
+    finally:
+        s.close()

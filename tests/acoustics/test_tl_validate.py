@@ -91,7 +91,8 @@ def test_rbf_protocol_and_shapes(rbf: PaperRBFSurrogate, table: TLTable) -> None
         rbf.tl_db(ship[:1], rcv, 5.0)
 
 
-def test_rbf_round_trips_training_points(rbf: PaperRBFSurrogate, grid_nodes: dict[str, np.ndarray]) -> None:
+def test_rbf_round_trips_training_points(table: TLTable, grid_nodes: dict[str, np.ndarray]) -> None:
+    rbf = PaperRBFSurrogate(table, smoothing=1e-6)  # an exact interpolant (the default is a light ridge)
     got = rbf.tl_db(grid_nodes["src"], grid_nodes["rcv"], grid_nodes["z"])
     err = np.abs(got - grid_nodes["tl"])
     assert grid_nodes["z"].size > 1000

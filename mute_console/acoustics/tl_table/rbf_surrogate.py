@@ -6,8 +6,10 @@ recipe over our precomputed table, as a baseline for the default
 
 1. **Training points.** Every table grid cell with water: inputs source
    (lat, lon), receiver (lat, lon, depth) at (source, bearing, range,
-   depth); target the band TL vector. Cells with zero field (+inf) get the
-   cap; TL is clipped to the cap (``max(200 dB, largest finite TL)``, as in
+   depth); target the band TL vector. Cells with zero field (+inf) in any
+   band are left out too (they take the cap only if fewer than two cells
+   remain): a 200 dB cap beside 70 dB water values made the Gaussian RBF
+   overshoot by tens of dB everywhere. TL is clipped to the cap (``max(200 dB, largest finite TL)``, as in
    :class:`GriddedSurrogate`). No-water cells (below the seabed, beyond a
    radial's end: NaN in the table) are *not* training points: a smooth RBF
    cannot represent the land step, and the paper trains on water receivers.
@@ -43,7 +45,10 @@ recipe over our precomputed table, as a baseline for the default
    with 200 centres and 2.9/53 dB with 1 000, against 10.5/57 and 3.1/78 dB for
    factor 2 (flatter kernels: ill-conditioned, overshooting between centres)
    and 5.2/11.5 and 5.1/28 dB for factor 0.5 (too narrow to interpolate). A tiny
-   ``smoothing`` (1e-6 on the kernel diagonal) keeps the solve stable when centres nearly coincide.
+   ``smoothing`` (1e-2 on the kernel diagonal, a light ridge) keeps the solve stable when
+   centres nearly coincide. On the real Haro Strait Bellhop table an exact fit (1e-6) overshot
+   to 0-150 dB between centres (broadband median |error| 32 dB); 1e-2 gave 11 dB, and 1 or a
+   narrower kernel changed little, so the baseline is this regularised one.
 6. **Query.** Scale the pair, evaluate the RBFs (chunks of ``chunk`` pairs), add the PCA mean back and
    clip to ``[0, cap]``.
 
@@ -96,7 +101,7 @@ class PaperRBFSurrogate:
         depth_scale_m: float = 25.0,
         epsilon: float | None = None,
         epsilon_factor: float = 1.0,
-        smoothing: float = 1e-6,
+        smoothing: float = 1e-2,
         cap_db: float | None = None,
         seed: int = 0,
         chunk: int = 4096,
@@ -115,6 +120,9 @@ class PaperRBFSurrogate:
         if inputs.shape[0] < 2:
             raise MuteError(f"TL table {table.path} has too few water cells to fit an RBF surrogate")
         self.cap_db = float(max(DEFAULT_CAP_DB, max_finite) if cap_db is None else cap_db)
+        heard = np.all(np.isfinite(targets), axis=1)  # zero-field cells would put the cap into the fit
+        if heard.sum() >= 2:
+            inputs, targets = inputs[heard], targets[heard]
         targets = np.minimum(np.where(np.isposinf(targets), self.cap_db, targets), self.cap_db)
         self.n_training = int(inputs.shape[0])
 
@@ -243,7 +251,7 @@ def _fit_gaussian(
     """Weights ``[centre, component]`` of the Gaussian RBF interpolants (Cholesky of K + smoothing I).
 
     The Gaussian kernel matrix is positive definite, so no polynomial tail is needed; the
-    smoothing grows tenfold (up to 1e-2) if the factorisation fails on a near-singular matrix.
+    smoothing grows tenfold (up to 1) if the factorisation fails on a near-singular matrix.
     """
     k = _gaussian(centres, centres, epsilon)
     lam = max(smoothing, 0.0)
@@ -252,6 +260,6 @@ def _fit_gaussian(
             factor = cho_factor(k + lam * np.eye(k.shape[0]), lower=True, check_finite=False)
             return np.asarray(cho_solve(factor, values, check_finite=False))
         except LinAlgError:
-            if lam >= 1e-2:
+            if lam >= 1.0:
                 raise
             lam = max(10.0 * lam, 1e-10)

@@ -231,7 +231,7 @@ class GriddedSurrogate:
         wr = np.where(ir1 > ir, (lr - self._log_r[ir]) / (self._log_r[ir1] - self._log_r[ir] + 1e-300), 0.0)
         nz = self.depths_m.size
         flat = self._tl.reshape(-1, nf)
-        acc = np.zeros((n, nf))
+        acc = np.zeros((n, nf), np.float32)  # float32 like the grid: the gathers are memory-bound
         wsum = np.zeros(n)
         for jb, fb in ((ib, 1.0 - wb), (ib1, wb)):
             row_b = (s * nb + jb) * nz
@@ -241,7 +241,7 @@ class GriddedSurrogate:
                 for jr, fr in ((ir, 1.0 - wr), (ir1, wr)):
                     cell = row_bz + jr
                     f = fbz * fr * self._water[cell]  # no weight on cap cells
-                    acc += f[:, None] * flat[cell]
+                    acc += f.astype(np.float32)[:, None] * flat[cell]
                     wsum += f
         ends = self.radial_end_m[s]
         rows = np.arange(n)

@@ -3,10 +3,9 @@
 :func:`scenario_with` applies a :class:`WhatIf` (ETA h, speed bounds kn,
 optimiser, time budget s, whale model) to a scenario and re-validates it, so
 an impossible request fails with the scenario's own one-line reason.
-:func:`plan_with_progress` runs the same stages as
-:func:`~mute_console.planning.plan.plan_scenario` (baseline, whales, BIT*
-route, speed tables, GA or DP, exposures) with a progress callback and a
-cancel check between stages and between GA generations.
+:func:`plan_with_progress` runs :func:`~mute_console.planning.plan.plan_scenario`
+(baseline, whales, BIT* route, speed tables, GA or DP, exposures) with its
+progress callback and its cancel check between stages and GA generations.
 :class:`Replanner` runs it in a thread and reports through the
 :class:`~mute_console.sim.state.TwinState` (``replan`` status, ``plan``,
 ``notice``); a failed or cancelled replan leaves the previous plan in place.
@@ -21,37 +20,20 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
-import numpy as np
-
 from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.data.environment import Environment
 from mute_console.errors import MuteError
-from mute_console.planning.baseline import baseline_voyage
-from mute_console.planning.exposure import sample_voyage
-from mute_console.planning.plan import SUBSTEPS, Plan, scenario_exposure
-from mute_console.planning.route import route_for_scenario
-from mute_console.planning.speed import (
-    GASpeedOptimiser,
-    ga_settings_for_scenario,
-    optimise_scenario_speeds,
-    speed_problem_for_scenario,
-)
+from mute_console.planning.plan import Plan, PlanCancelled, ProgressFn, plan_scenario
 from mute_console.scenario import Scenario, parse_scenario
-from mute_console.scenario_checks import check_against_environment
 from mute_console.sim.state import Constraints, ReplanStatus, TwinState
-from mute_console.whales import whales_for_scenario
 
 log = logging.getLogger(__name__)
 
 Optimizer = Literal["ga", "dp"]
 WhaleMotion = Literal["static", "linear", "ou"]
 
-ProgressFn = Callable[[float, str], None]
-"""``progress(fraction 0-1, stage message)``."""
-
-
-class ReplanCancelled(Exception):
-    """The operator cancelled a running replan (not an error: the previous plan stays)."""
+ReplanCancelled = PlanCancelled
+"""The operator cancelled a running replan (not an error: the previous plan stays)."""
 
 
 @dataclass(frozen=True)
@@ -102,11 +84,6 @@ def scenario_with(scenario: Scenario, what_if: WhatIf) -> Scenario:
     return parse_scenario(doc, source=source, path=scenario.path)
 
 
-def _check(cancelled: Callable[[], bool] | None) -> None:
-    if cancelled is not None and cancelled():
-        raise ReplanCancelled("replan cancelled")
-
-
 def plan_with_progress(
     scenario: Scenario,
     env: Environment,
@@ -115,71 +92,13 @@ def plan_with_progress(
     progress: ProgressFn | None = None,
     cancelled: Callable[[], bool] | None = None,
 ) -> Plan:
-    """Plan ``scenario`` as :func:`~mute_console.planning.plan.plan_scenario` does, reporting progress.
+    """Plan ``scenario`` with :func:`~mute_console.planning.plan.plan_scenario`, reporting progress.
 
-    Stages and their share of the progress bar: baseline and whales (5 %),
-    route (25 %), speed tables (45 %), speed optimiser (to 95 %; the GA
-    reports every generation against its generation and time budgets),
-    exposures (100 %). Raises :class:`ReplanCancelled` when ``cancelled()``
-    turns true, :class:`MuteError` when the request is infeasible.
+    ``progress(fraction, message)`` follows the stages (the GA every generation); raises
+    :class:`ReplanCancelled` when ``cancelled()`` turns true, :class:`MuteError` when the request
+    is infeasible.
     """
-
-    def report(fraction: float, message: str) -> None:
-        if progress is not None:
-            progress(float(np.clip(fraction, 0.0, 1.0)), message)
-
-    timings: dict[str, float] = {}
-    t = time.perf_counter()
-    report(0.0, "checking the scenario")
-    check_against_environment(scenario, env)
-    baseline = baseline_voyage(scenario, env)
-    samples = sample_voyage(baseline, SUBSTEPS)
-    whales = whales_for_scenario(scenario, env, samples.times_s)
-    base_exp = scenario_exposure(scenario, samples, whales, field)
-    timings["baseline_s"] = time.perf_counter() - t
-    _check(cancelled)
-
-    report(0.05, "planning the route (BIT*)" if scenario.voyage.route == "free" else "fixed route")
-    t = time.perf_counter()
-    route = route_for_scenario(scenario, env, field, whales)
-    timings["route_s"] = time.perf_counter() - t
-    _check(cancelled)
-
-    report(0.25, "building the speed tables")
-    t = time.perf_counter()
-    problem = speed_problem_for_scenario(
-        scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=whales, substeps=SUBSTEPS
-    )
-    timings["speed_tables_s"] = time.perf_counter() - t
-    _check(cancelled)
-
-    method = scenario.optimizer.speed_optimizer
-    t = time.perf_counter()
-    if method == "ga":
-        settings = ga_settings_for_scenario(scenario)
-        ga = GASpeedOptimiser(problem, settings)
-        while not ga.done:
-            step = ga.step()
-            _check(cancelled)
-            share = max(step.generation / settings.max_generations, step.elapsed_s / settings.time_budget_s)
-            message = f"GA generation {step.generation}: J_s {step.best_j_s_db:.2f} dB"
-            report(0.45 + 0.5 * min(share, 1.0), message)
-        speed = ga.result()
-    else:
-        report(0.45, "optimising speeds (DP)")
-        speed = optimise_scenario_speeds(scenario, problem, "dp")
-    timings["speed_optimise_s"] = time.perf_counter() - t
-    _check(cancelled)
-
-    report(0.95, "assessing the voyages")
-    optimal = speed.voyage
-    opt_samples = sample_voyage(optimal, SUBSTEPS)
-    if not np.allclose(opt_samples.times_s, samples.times_s):
-        raise RuntimeError("optimised and baseline voyages must share sample times (same ETA and legs)")
-    opt_exp = scenario_exposure(scenario, opt_samples, whales, field)
-    timings["total_s"] = sum(timings.values())
-    report(1.0, "done")
-    return Plan(scenario, baseline, base_exp, optimal, opt_exp, route, speed, whales, field.name, timings)
+    return plan_scenario(scenario, env, field, on_progress=progress, cancelled=cancelled)
 
 
 PlanFn = Callable[..., Plan]

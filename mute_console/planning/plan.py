@@ -9,6 +9,7 @@ whales, computed with the same models.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -19,7 +20,13 @@ from mute_console.data.environment import Environment, load_environment
 from mute_console.planning.baseline import baseline_voyage
 from mute_console.planning.exposure import Exposure, VoyageSamples, sample_voyage, voyage_exposure
 from mute_console.planning.route import RoutePlan, route_for_scenario
-from mute_console.planning.speed import SpeedResult, optimise_scenario_speeds, speed_problem_for_scenario
+from mute_console.planning.speed import (
+    GASpeedOptimiser,
+    SpeedResult,
+    ga_settings_for_scenario,
+    optimise_scenario_speeds,
+    speed_problem_for_scenario,
+)
 from mute_console.scenario import Scenario
 from mute_console.scenario_checks import check_against_environment
 from mute_console.voyage import Voyage
@@ -99,19 +106,44 @@ def scenario_exposure(
     )
 
 
+class PlanCancelled(Exception):
+    """Raised by :func:`plan_scenario` when its ``cancelled()`` callback turns true."""
+
+
+ProgressFn = Callable[[float, str], None]
+"""``progress(fraction 0-1, message)``."""
+
+
 def plan_scenario(
     scenario: Scenario,
     env: Environment | None = None,
     field: TransmissionLossField | None = None,
     optimizer: Literal["ga", "dp"] | None = None,
     progress: bool = False,
+    *,
+    on_progress: ProgressFn | None = None,
+    cancelled: Callable[[], bool] | None = None,
 ) -> Plan:
     """Plan ``scenario``: route with BIT* (or the locked baseline track), speeds with GA or DP.
 
-    ``progress`` shows the GA's progress bar on stderr.
+    ``progress`` shows the GA's progress bar on stderr. ``on_progress(fraction, message)`` is
+    told each stage (baseline and whales 0 %, route 5 %, speed tables 25 %, speed optimiser
+    45-95 %, the GA every generation against its generation and time budgets, exposures 95 %,
+    done 100 %); ``cancelled()`` is checked between stages and GA generations and raises
+    :class:`PlanCancelled` when true (the console's Cancel button).
     """
+
+    def report(fraction: float, message: str) -> None:
+        if on_progress is not None:
+            on_progress(float(np.clip(fraction, 0.0, 1.0)), message)
+
+    def check() -> None:
+        if cancelled is not None and cancelled():
+            raise PlanCancelled("replan cancelled")
+
     timings: dict[str, float] = {}
     t = time.perf_counter()
+    report(0.0, "checking the scenario")
     env = env or load_environment()
     check_against_environment(scenario, env)
     field = field or field_by_name("auto", scenario.environment.source_depth_m)
@@ -120,24 +152,48 @@ def plan_scenario(
     whales = whales_for_scenario(scenario, env, samples.times_s)
     base_exp = scenario_exposure(scenario, samples, whales, field)
     timings["baseline_s"] = time.perf_counter() - t
+    check()
 
+    report(0.05, "planning the route (BIT*)" if scenario.voyage.route == "free" else "fixed route")
     t = time.perf_counter()
     route = route_for_scenario(scenario, env, field, whales)
     timings["route_s"] = time.perf_counter() - t
+    check()
 
+    report(0.25, "building the speed tables")
     t = time.perf_counter()
     problem = speed_problem_for_scenario(
         scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=whales, substeps=SUBSTEPS
     )
     timings["speed_tables_s"] = time.perf_counter() - t
-    t = time.perf_counter()
-    speed = optimise_scenario_speeds(scenario, problem, optimizer, progress_bar=progress)
-    timings["speed_optimise_s"] = time.perf_counter() - t
+    check()
 
+    method = optimizer or scenario.optimizer.speed_optimizer
+    t = time.perf_counter()
+    if method == "ga" and (on_progress is not None or cancelled is not None):
+        settings = ga_settings_for_scenario(scenario)
+        ga = GASpeedOptimiser(problem, settings)
+        while not ga.done:  # ask/tell, one generation at a time
+            step = ga.step()
+            check()
+            share = max(step.generation / settings.max_generations, step.elapsed_s / settings.time_budget_s)
+            report(
+                0.45 + 0.5 * min(share, 1.0),
+                f"GA generation {step.generation}: J_s {step.best_j_s_db:.2f} dB",
+            )
+        speed = ga.result()
+    else:
+        report(0.45, f"optimising speeds ({method.upper()})")
+        speed = optimise_scenario_speeds(scenario, problem, method, progress_bar=progress)
+    timings["speed_optimise_s"] = time.perf_counter() - t
+    check()
+
+    report(0.95, "assessing the voyages")
     optimal = speed.voyage
     opt_samples = sample_voyage(optimal, SUBSTEPS)
     if not np.allclose(opt_samples.times_s, samples.times_s):
         raise RuntimeError("optimised and baseline voyages must share sample times (same ETA and legs)")
     opt_exp = scenario_exposure(scenario, opt_samples, whales, field)
     timings["total_s"] = sum(timings.values())
+    report(1.0, "done")
     return Plan(scenario, baseline, base_exp, optimal, opt_exp, route, speed, whales, field.name, timings)

@@ -43,12 +43,6 @@ CONSTRAINT_PARAMETERS: dict[str, str] = {
 _NUMERIC = (Parameter.Type.DOUBLE, Parameter.Type.INTEGER)
 
 
-def route_voyage(plan: Any) -> Any:
-    """The voyage the route shows: ``plan.active_voyage`` if set, else ``plan.optimal`` (as recorded)."""
-    voyage = getattr(plan, "active_voyage", None)
-    return voyage if voyage is not None else getattr(plan, "optimal", None)
-
-
 class PlannerNode(TwinNode):
     """Node ``planner``: constraint parameters, the replan service, route/status/constraints topics."""
 
@@ -133,7 +127,7 @@ class PlannerNode(TwinNode):
 
     # ------------------------------------------------------------ topics out
     def _on_plan(self, _topic: str, plan: Any) -> None:
-        voyage = route_voyage(plan) if plan is not None else None
+        voyage = m.route_voyage(plan) if plan is not None else None
         if voyage is not None:
             t_s = float(self.state.clock)
             self.out.publish(ROUTE_TOPIC, m.voyage_route_message(voyage, self.origin, t_s))

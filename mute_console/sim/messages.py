@@ -330,6 +330,12 @@ def route_message(
     return {"header": header(stamp_t_s, FRAME_ENU), "poses": poses}
 
 
+def route_voyage(plan: Any) -> Any:
+    """The voyage a plan's route shows: ``plan.active_voyage`` if it has one, else ``plan.optimal``."""
+    voyage = getattr(plan, "active_voyage", None)
+    return voyage if voyage is not None else getattr(plan, "optimal", None)
+
+
 def voyage_route_message(voyage: Any, origin: tuple[float, float], stamp_t_s: float = 0.0) -> Message:
     """:func:`route_message` of a :class:`~mute_console.voyage.Voyage`."""
     return route_message(voyage.times_s, voyage.xy_m, origin, stamp_t_s)

@@ -182,12 +182,6 @@ def _json_default(obj: Any) -> Any:
     return str(obj)
 
 
-def _route_voyage(plan: Any) -> Any:
-    """The voyage a plan's route shows: ``plan.active_voyage`` if it has one, else ``plan.optimal``."""
-    voyage = getattr(plan, "active_voyage", None)
-    return voyage if voyage is not None else getattr(plan, "optimal", None)
-
-
 class McapRecorder:
     """Record every topic of a :class:`TwinState` to an MCAP file while the context is open.
 
@@ -387,7 +381,7 @@ class McapRecorder:
         if plan is None:
             return
         t_s = self._now_s()
-        voyage = _route_voyage(plan)
+        voyage = m.route_voyage(plan)
         if voyage is not None:
             self.write("/planner/route", t_s, m.voyage_route_message(voyage, self._origin_xy(), t_s))
         summary = getattr(plan, "summary", None)

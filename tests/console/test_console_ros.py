@@ -32,8 +32,8 @@ from mute_console.data.environment import Environment
 from mute_console.data.geo import utm_to_latlon
 from mute_console.planning.plan import plan_scenario
 from mute_console.ros.client import TwinClient
-from mute_console.ros.planner import route_voyage
 from mute_console.sim import messages as m
+from mute_console.sim.messages import route_voyage
 from mute_console.sim.state import ShipFix, ShipState, WhaleDetection, WhalesState
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]

@@ -14,8 +14,9 @@ stepped twin computes one step at a time. The ratio is the cost of stepping
 (agents, state snapshots, notifications). Also reported: the cost of one
 :meth:`Playback.at` call (the console's time scrubbing).
 
-Variants live in :data:`VARIANTS`; the ROS 2 bridge adds ``ros`` with
-``@variant("ros")`` (same signature). Never asserts wall time.
+Variants live in :data:`VARIANTS`: ``headless`` and ``ros`` (the same run with
+the ROS 2 bridge publishing every topic; ``bench/bench_ros.py`` adds subscribers
+and latency). Never asserts wall time.
 
     .venv/bin/python bench/bench_simulate.py [--plan out/C1M2/plan.json] [--variant headless] [--json]
 """
@@ -83,6 +84,16 @@ def run_simulation(case: BenchCase, state: TwinState) -> dict[str, Any]:
 def headless(case: BenchCase) -> dict[str, Any]:
     """The core alone, no subscribers."""
     return run_simulation(case, TwinState())
+
+
+@variant("ros")
+def ros(case: BenchCase) -> dict[str, Any]:
+    """The core with the ROS 2 bridge publishing every step (no subscriber; rclpy imported here only)."""
+    from mute_console.ros.bridge import RosBridge
+
+    state = TwinState()
+    with RosBridge(state, domain_id=int(os.environ.get("ROS_DOMAIN_ID", 90 + os.getpid() % 100))):
+        return run_simulation(case, state)
 
 
 def batch_baseline(case: BenchCase) -> dict[str, Any]:

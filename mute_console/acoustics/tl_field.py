@@ -61,6 +61,20 @@ def broadcast_pairs(
     )
 
 
+def no_field(field: TransmissionLossField, tl_db: ArrayLike, band: int | None = None) -> NDArray[np.bool_]:
+    """Where ``field`` answered "no propagation path" (its ``cap_db``: behind land, beyond the table).
+
+    ``tl_db`` is ``field.tl_db(...)`` shaped ``[..., n_band]``; the result is ``[...]``: True where
+    band ``band`` (or, for None, every band) is at the cap. A field without a cap always has a path.
+    """
+    tl = np.asarray(tl_db, dtype=float)
+    cap = getattr(field, "cap_db", None)
+    if cap is None:
+        return np.zeros(tl.shape[:-1], dtype=bool)
+    capped = tl >= float(cap) - 1e-6
+    return capped[..., band] if band is not None else np.all(capped, axis=-1)
+
+
 class AnalyticField:
     """Spherical spreading to the transition range, cylindrical beyond, plus band absorption.
 

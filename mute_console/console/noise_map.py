@@ -5,8 +5,10 @@ For the ship at one instant (its position and band source levels, dB re
 square window centred on the ship, at one receiver depth (m), in one band or
 broadband: NL = SL - TL with the TL from any
 :class:`~mute_console.acoustics.tl_field.TransmissionLossField`. Cells on
-land, off the grid or where the sea is shallower than the receiver depth are
-NaN. The window snaps to whole cells, so consecutive maps line up.
+land, off the grid, where the sea is shallower than the receiver depth or where
+the field knows no propagation path (a table's radials stop at land: the
+island shadows of the Nx2D model) are NaN; :attr:`NoiseRaster.no_field` marks the
+last. The window snaps to whole cells, so consecutive maps line up.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mute_console.acoustics import metrics
-from mute_console.acoustics.tl_field import TransmissionLossField
+from mute_console.acoustics.tl_field import TransmissionLossField, no_field
 from mute_console.data.bathymetry import BathymetryGrid
 from mute_console.errors import MuteError
 from mute_console.sim.state import ShipState
@@ -36,7 +38,7 @@ class NoiseRaster:
     y_m: NDArray[np.float64]
     """Cell-centre northings (m), ascending, (ny,)."""
     level_db: NDArray[np.float64]
-    """(ny, nx); NaN where there is no receiver (land, off grid, too shallow)."""
+    """(ny, nx); NaN where there is no receiver (land, off grid, too shallow) or no field."""
     cell_m: float
     depth_m: float
     band: int
@@ -44,6 +46,8 @@ class NoiseRaster:
     label: str
     """``"broadband"`` or ``"630 Hz"``."""
     t_s: float
+    no_field: NDArray[np.bool_] | None = None
+    """(ny, nx); True on water cells where the field has no propagation path (None: no such cell)."""
 
     @property
     def centre_xy_m(self) -> tuple[float, float]:
@@ -106,14 +110,20 @@ class NoiseMap:
         seabed = self.grid.depth_xy(X, Y)
         ok = np.isfinite(seabed) & (seabed >= depth_m) & self.grid.is_water_xy(X, Y)
         level = np.full(X.shape, np.nan)
+        silent: NDArray[np.bool_] | None = None
         if ok.any():
             rcv = np.column_stack([X[ok], Y[ok]])
             tl = self.field.tl_db(np.array([ship.x_m, ship.y_m]), rcv, np.full(rcv.shape[0], depth_m))
             rl = source[None, :] - tl
-            level[ok] = metrics.broadband_db(rl) if band == BROADBAND else rl[:, band]
+            values = metrics.broadband_db(rl) if band == BROADBAND else rl[:, band]
+            cut = no_field(self.field, tl, None if band == BROADBAND else band)
+            level[ok] = np.where(cut, np.nan, values)
+            if cut.any():
+                silent = np.zeros(X.shape, dtype=bool)
+                silent[ok] = cut
         return NoiseRaster(
             x_m=xs, y_m=ys, level_db=level, cell_m=self.cell_m, depth_m=float(depth_m), band=int(band),
-            label=self.band_labels[band + 1], t_s=float(ship.t_s),
+            label=self.band_labels[band + 1], t_s=float(ship.t_s), no_field=silent,
         )  # fmt: skip
 
 

@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 
 from mute_console.acoustics.bands import power_sum_db
 from mute_console.acoustics.source_levels.ship import Ship
-from mute_console.acoustics.tl_field import TransmissionLossField
+from mute_console.acoustics.tl_field import TransmissionLossField, no_field
 from mute_console.data.environment import Environment
 from mute_console.data.geo import latlon_to_utm, utm_to_lonlat
 from mute_console.errors import MuteError
@@ -333,13 +333,7 @@ def compute_tl_map(
     # ------------------------------------------------------------- the field
     rcv = np.column_stack([X[compute], Y[compute]])
     tl = np.asarray(field.tl_db(source_xy, rcv, z[compute]), float)  # (n, n_band), one call
-    cap = getattr(field, "cap_db", None)
-    sel = tl[:, position] if position is not None else tl
-    if cap is not None:
-        capped = sel >= float(cap) - 1e-6
-        no_field = capped if capped.ndim == 1 else np.all(capped, axis=-1)
-    else:
-        no_field = np.zeros(tl.shape[0], bool)
+    silent = no_field(field, tl, position)
     nominal = np.asarray(field.bands.nominal_hz, float)
     source_level: float | None = None
     sl = np.zeros(nominal.size)
@@ -361,7 +355,7 @@ def compute_tl_map(
         bands_used = nominal
     value = np.full(X.shape, np.nan)
     cells = np.flatnonzero(compute.reshape(-1))
-    ok = ~no_field & np.isfinite(values)
+    ok = ~silent & np.isfinite(values)
     value.reshape(-1)[cells[ok]] = values[ok]
     st = status.reshape(-1)
     st[cells[ok]] = STATUS_VALID

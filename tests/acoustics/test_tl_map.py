@@ -116,6 +116,33 @@ def test_surrogate_map_matches_the_field(
     assert np.all(np.isnan(m.value_db[m.status == STATUS_NO_FIELD]))
 
 
+def test_console_noise_map_masks_no_field_cells(
+    env: Environment, small_tl_table_path: Path, ship_ll: tuple[float, float]
+) -> None:
+    """The console overlay shares the map's rule: where the table has no path, no level (NaN)."""
+    from mute_console.console.noise_map import BROADBAND, NoiseMap, level_range_db
+    from mute_console.data.geo import latlon_to_utm
+    from mute_console.sim.state import ShipState
+
+    surrogate = surrogate_from_file(small_tl_table_path)
+    x, y = (float(v) for v in latlon_to_utm(*ship_ll))
+    sl = np.asarray(band_levels_db(SHIP.ship_class, SHIP.speed_kn, SHIP.length_m, surrogate.bands), float)
+    ship = ShipState(
+        t_s=0.0, x_m=x, y_m=y, lat=ship_ll[0], lon=ship_ll[1], heading_deg=0.0, speed_kn=SHIP.speed_kn,
+        source_band_db=sl, source_level_db=float(power_sum_db(sl)),
+    )  # fmt: skip
+    raster = NoiseMap(env.grid, surrogate, half_width_m=3000.0, cell_m=250.0).received(ship, 5.0, BROADBAND)
+    assert raster.no_field is not None and raster.no_field.any()
+    assert np.all(np.isnan(raster.level_db[raster.no_field]))
+    heard = np.isfinite(raster.level_db)
+    assert heard.sum() > 20
+    lo, _ = level_range_db(raster)
+    # the colour range spans heard water only: never dragged down to source level - cap
+    assert lo > float(power_sum_db(sl)) - surrogate.cap_db + 20.0
+    m = compute_tl_map(env, surrogate, *ship_ll, 5.0, ship=SHIP, radius_m=3000.0, resolution_m=250.0)
+    assert int(np.count_nonzero(m.status == STATUS_NO_FIELD)) > 0
+
+
 def test_cli_png_and_json(
     tmp_path: Path, ship_ll: tuple[float, float], capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -11,6 +11,7 @@ before a table exists, never the default.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
@@ -19,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mute_console.acoustics.absorption import band_absorption_loss_db
 from mute_console.acoustics.bands import STANDARD_BANDS, BandSet
+from mute_console.paths import data_dir
 
 
 @runtime_checkable
@@ -149,6 +151,18 @@ def field_by_name(
     path = Path(table_path) if table_path is not None else DEFAULT_TABLE_PATH
     if name == "auto" and not path.is_file():
         return AnalyticField(source_depth_m=source_depth_m)
+    if not path.is_file():
+        from mute_console.acoustics.tl_table.surrogate import surrogate_from_file
+
+        return surrogate_from_file(path)  # the loader's one-line "not found" error
+    stat = path.stat()
+    return _table_surrogate(str(path.resolve()), stat.st_mtime_ns, stat.st_size, str(data_dir()))
+
+
+@lru_cache(maxsize=2)
+def _table_surrogate(path: str, _mtime_ns: int, _size: int, _data_dir: str) -> TransmissionLossField:
+    """The surrogate over one table file, decoded once per process (it is read-only and large:
+    about 450 MB for the shipped table). A rewritten file or another data folder is a new key."""
     from mute_console.acoustics.tl_table.surrogate import surrogate_from_file
 
     return surrogate_from_file(path)

@@ -30,7 +30,7 @@ def test_run_c1m1_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> No
     }
     assert whale["closest_approach_km"] < 10
     assert base["j_s_db"] == pytest.approx(whale["sel_db"])
-    assert out["propagation"] == "analytic"
+    assert out["propagation"] == "bellhop-gridded"  # the shipped table is the default (auto)
     assert Path(out["figure"]).is_file()
 
 

@@ -63,6 +63,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 
 from mute_console.acoustics.bands import BandSet
 from mute_console.acoustics.tl_field import broadcast_pairs
@@ -131,6 +132,7 @@ class GriddedSurrogate:
         self.ranges_m = np.asarray(table.ranges_m, float)
         self.depths_m = np.asarray(table.depths_m, float)
         self.radial_end_m = np.asarray(table.radial_end_m[use], float)  # [source, bearing]
+        self._tree = cKDTree(self.source_xy)
         self._log_r = np.log(self.ranges_m)
         nb = self.bearings_deg.size
         if nb > 1 and not np.allclose(np.diff(self.bearings_deg), 360.0 / nb):
@@ -172,15 +174,9 @@ class GriddedSurrogate:
         ship = np.asarray(source_xy, dtype=float)
         flat = ship.reshape(-1, 2)
         k = self.n_nearest
-        idx = np.empty((flat.shape[0], k), np.int64)
-        dist = np.empty((flat.shape[0], k))
-        for a in range(0, flat.shape[0], self.chunk):
-            d = np.linalg.norm(flat[a : a + self.chunk, None, :] - self.source_xy[None, :, :], axis=-1)
-            part = np.argpartition(d, k - 1, axis=1)[:, :k] if k < d.shape[1] else np.argsort(d, axis=1)
-            dk = np.take_along_axis(d, part, axis=1)
-            order = np.argsort(dk, axis=1, kind="stable")
-            idx[a : a + self.chunk] = np.take_along_axis(part, order, axis=1)
-            dist[a : a + self.chunk] = np.take_along_axis(dk, order, axis=1)
+        dist, idx = self._tree.query(flat, k=k)  # ascending distance, O(log n_source) per ship
+        dist = np.asarray(dist, float).reshape(flat.shape[0], k)
+        idx = np.asarray(idx, np.int64).reshape(flat.shape[0], k)
         w = 1.0 / np.maximum(dist, _SAME_POSITION_M)
         close = dist[:, :1] < _SAME_POSITION_M
         w = np.where(close, np.eye(k)[0][None, :], w)
@@ -231,18 +227,22 @@ class GriddedSurrogate:
         wr = np.where(ir1 > ir, (lr - self._log_r[ir]) / (self._log_r[ir1] - self._log_r[ir] + 1e-300), 0.0)
         nz = self.depths_m.size
         flat = self._tl.reshape(-1, nf)
-        acc = np.zeros((n, nf), np.float32)  # float32 like the grid: the gathers are memory-bound
-        wsum = np.zeros(n)
+        cells = np.empty((n, 8), np.int64)
+        weights = np.empty((n, 8))
+        c = 0
         for jb, fb in ((ib, 1.0 - wb), (ib1, wb)):
             row_b = (s * nb + jb) * nz
             for jz, fz in ((iz, 1.0 - wz), (iz1, wz)):
                 row_bz = (row_b + jz) * nr
                 fbz = fb * fz
                 for jr, fr in ((ir, 1.0 - wr), (ir1, wr)):
-                    cell = row_bz + jr
-                    f = fbz * fr * self._water[cell]  # no weight on cap cells
-                    acc += f.astype(np.float32)[:, None] * flat[cell]
-                    wsum += f
+                    cells[:, c] = row_bz + jr
+                    weights[:, c] = fbz * fr
+                    c += 1
+        weights *= self._water[cells]  # no weight on cap cells
+        wsum = weights.sum(axis=1)
+        # one gather of the 8 corners, float32 like the grid (the gathers are memory-bound)
+        acc = np.einsum("nc,ncf->nf", weights.astype(np.float32), flat[cells], optimize=False)
         ends = self.radial_end_m[s]
         rows = np.arange(n)
         beyond = (r > ends[rows, ib] + 1e-3) & (r > ends[rows, ib1] + 1e-3)

@@ -20,6 +20,10 @@ from mute_console.voyage import Voyage
 _STYLES = ("-", "--", ":", "-.")
 
 
+_NO_PATH_BELOW_DB = 0.0
+"""Received levels below this (dB re 1 uPa) only come from a TL field's "no path" cap: gaps in the plot."""
+
+
 def _land(ax: plt.Axes, env: Environment, bounds: tuple[float, float, float, float]) -> None:
     x0, x1, y0, y1 = bounds
     for poly in env.coastline.land_utm.geoms:
@@ -90,10 +94,16 @@ def plot_voyages(
 
     n_whale = exposures[0].received_db.shape[0]
     colours = plt.cm.tab10(np.arange(n_whale) % 10)
+    silent = False
     for k, (v, e) in enumerate(zip(voyages, exposures, strict=True)):
         for w in range(n_whale):
-            ax_spl.plot(e.times_s / 3600, e.received_db[w], ls=_STYLES[k % 4], color=colours[w], lw=1,
-                        label=f"W{w + 1} {v.label}" if n_whale <= 3 else None)  # fmt: skip
+            level = np.asarray(e.received_db[w], float)
+            gap = level < _NO_PATH_BELOW_DB  # the field's "no path" cap (island shadow): drawn as a gap
+            silent |= bool(gap.any())
+            ax_spl.plot(e.times_s / 3600, np.where(gap, np.nan, level), ls=_STYLES[k % 4], color=colours[w],
+                        lw=1, label=f"W{w + 1} {v.label}" if n_whale <= 3 else None)  # fmt: skip
+    if silent:
+        ax_spl.set_title("gaps: no propagation path (the whale is in an island's shadow)", fontsize=8)
     ax_spl.set_xlabel("time since departure (h)")
     ax_spl.set_ylabel("SPL (dB re 1 uPa)")
     ax_spl.grid(alpha=0.3)

@@ -193,10 +193,10 @@ def test_cap_never_leaks_into_water(table: TLTable, surrogate: GriddedSurrogate)
     ship = a + 0.3 * (b - a)
     rcv = ship + np.array([0.0, 300.0])
     deaf = GriddedSurrogate(table)
-    deaf._tl[1] = deaf.cap_db  # source 1 behind land in every direction
-    deaf._water.reshape(deaf._tl.shape[:-1])[1] = 0.0
+    deaf._codes[1] = round(deaf.cap_db / float(deaf._quantum))  # source 1 behind land in every direction
+    deaf._water.reshape(deaf._codes.shape[:-1])[1] = 0.0
     alone = GriddedSurrogate(table, n_nearest=1)  # source 0 is the nearest
-    np.testing.assert_allclose(deaf.tl_db(ship, rcv, 10.0), alone.tl_db(ship, rcv, 10.0), atol=1e-9)
+    np.testing.assert_allclose(deaf.tl_db(ship, rcv, 10.0), alone.tl_db(ship, rcv, 10.0), atol=1e-4)
     assert np.all(deaf.tl_db(ship, rcv, 10.0) < 150.0)
 
 

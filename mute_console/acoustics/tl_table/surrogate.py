@@ -139,7 +139,8 @@ class GriddedSurrogate:
             raise MuteError("the surrogate needs evenly spaced radial bearings from 0 deg")
 
         # [source, bearing, band, depth, range] -> [source, bearing, depth, range, band]
-        # Decode source by source into one [source, bearing, depth, range, band] float32 array.
+        # Decode source by source into one [source, bearing, depth, range, band] float32 array
+        # (cap and depth fill are done in float, then stored back as int16 codes).
         nf, nz, nr = self.bands.index.size, self.depths_m.size, self.ranges_m.size
         tl = np.empty((use.size, nb, nz, nr, nf), np.float32)
         max_finite = -np.inf
@@ -164,9 +165,13 @@ class GriddedSurrogate:
                 t[np.isnan(t)] = self.cap_db  # beyond the radial end, or no valid depth at all
             beyond = self.ranges_m[None, :] > self.radial_end_m[row][:, None] + 1e-3  # [bearing, range]
             t[np.broadcast_to(beyond[:, None, :, None], t.shape)] = self.cap_db
-        self._tl = tl
         # per grid cell (flat [source, bearing, depth, range]): 1 where every band hears the ship
         self._water = np.all(tl < self.cap_db, axis=-1).reshape(-1).astype(np.float64)
+        # Kept as the table's int16 codes (TL = code x quantum, exact: the table is quantised):
+        # half the memory of float32 and half the bytes per gather, the cost of a lookup.
+        self._quantum = np.float32(table.settings.tl_quantum_db)
+        self._codes = np.clip(np.rint(tl / self._quantum), -32768, 32767).astype(np.int16)
+        del tl
 
     # ----------------------------------------------------------- sources
     def nearest_sources(self, source_xy: ArrayLike) -> NearestSources:
@@ -226,7 +231,7 @@ class GriddedSurrogate:
         ir1 = np.minimum(ir + 1, nr - 1)
         wr = np.where(ir1 > ir, (lr - self._log_r[ir]) / (self._log_r[ir1] - self._log_r[ir] + 1e-300), 0.0)
         nz = self.depths_m.size
-        flat = self._tl.reshape(-1, nf)
+        flat = self._codes.reshape(-1, nf)
         cells = np.empty((n, 8), np.int64)
         weights = np.empty((n, 8))
         c = 0
@@ -242,14 +247,16 @@ class GriddedSurrogate:
         weights *= self._water[cells]  # no weight on cap cells
         wsum = weights.sum(axis=1)
         # one gather of the 8 corners, float32 like the grid (the gathers are memory-bound)
-        acc = np.einsum("nc,ncf->nf", weights.astype(np.float32), flat[cells], optimize=False)
+        corners = flat[cells].astype(np.float32)  # int16 codes [n, 8, band]
+        acc = np.einsum("nc,ncf->nf", weights.astype(np.float32), corners, optimize=False) * self._quantum
         ends = self.radial_end_m[s]
         rows = np.arange(n)
         beyond = (r > ends[rows, ib] + 1e-3) & (r > ends[rows, ib1] + 1e-3)
         beyond |= r > self.ranges_m[-1] + 1e-3
         wsum[beyond] = 0.0
         ok = wsum > _MIN_WATER_WEIGHT
-        tl = np.where(ok[:, None], acc / np.where(ok, wsum, 1.0)[:, None], self.cap_db)
+        norm = np.where(ok, wsum, 1.0).astype(np.float32)[:, None]
+        tl = np.where(ok[:, None], acc / norm, np.float32(self.cap_db))  # float32 [n, band]
         return tl, np.where(ok, wsum, 0.0)
 
     def _lookup_where(
@@ -264,7 +271,7 @@ class GriddedSurrogate:
         nf = self.bands.index.size
         if need.all():
             return self._lookup(s, r, bearing_deg, depth)
-        tl = np.full((s.size, nf), self.cap_db)
+        tl = np.full((s.size, nf), self.cap_db, np.float32)
         w = np.zeros(s.size)
         if need.any():
             sub = tuple(d[need] for d in depth)
@@ -276,7 +283,7 @@ class GriddedSurrogate:
     ) -> NDArray[np.float64]:
         n, nf = ship.shape[0], self.bands.index.size
         near = self.nearest_sources(ship)
-        local = np.searchsorted(self.source_index, near.index)  # back to rows of self._tl
+        local = np.searchsorted(self.source_index, near.index)  # back to rows of self._codes
         r0 = self.ranges_m[0]
         d_ship = rcv - ship
         r_ship = np.hypot(d_ship[:, 0], d_ship[:, 1])
@@ -290,8 +297,9 @@ class GriddedSurrogate:
             iz1 > iz, (zc - self.depths_m[iz]) / (self.depths_m[iz1] - self.depths_m[iz] + 1e-300), 0.0
         )
         depth = (iz, iz1, wz)
-        acc = np.zeros((n, nf))
+        acc = np.zeros((n, nf), np.float32)  # mean intensity; float32 halves the memory traffic
         wsum = np.zeros(n)
+        cap = np.float32(self.cap_db)
         for k in range(self.n_nearest):
             s = local[:, k]
             d = rcv - self.source_xy[s]
@@ -302,19 +310,20 @@ class GriddedSurrogate:
             # far: the receiver's own cell seen from the source, moved to the ship's range
             tl_geo, w_geo = self._lookup_where(a > 0.0, s, r, bearing, depth)
             correction = SPREADING_DB_PER_DECADE * np.log10(np.maximum(r_ship, r0) / np.maximum(r, r0))
-            tl_geo = tl_geo + correction[:, None]
+            tl_geo = tl_geo + correction.astype(np.float32)[:, None]
             # near: the source's field translated to the ship (same range and bearing as ship->receiver)
             tl_tr, w_tr = self._lookup_where(a < 1.0, s, r_ship, bearing_ship, depth)
             g, t = w_geo > 0, w_tr > 0
             w_src = (1.0 - a) * t + a * g  # 0 = translated, 1 = geometric
-            aa = a[:, None]
+            aa = a.astype(np.float32)[:, None]
             tl_k = np.where(
                 (g & t)[:, None],
                 (1.0 - aa) * tl_tr + aa * tl_geo,
-                np.where(g[:, None], tl_geo, np.where(t[:, None], tl_tr, self.cap_db)),
+                np.where(g[:, None], tl_geo, np.where(t[:, None], tl_tr, cap)),
             )
             f = near.weight[:, k] * w_src
-            acc += f[:, None] * np.where((f > 0)[:, None], 10.0 ** (-0.1 * tl_k), 0.0)  # intensity
+            intensity = np.exp(tl_k * np.float32(-0.1 * np.log(10.0)))  # 10^(-TL/10)
+            acc += f.astype(np.float32)[:, None] * np.where((f > 0)[:, None], intensity, np.float32(0.0))
             wsum += f
         ok = wsum > _MIN_WATER_WEIGHT
         mean_intensity = acc / np.where(ok, wsum, 1.0)[:, None]

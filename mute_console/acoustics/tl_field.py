@@ -130,6 +130,10 @@ FIELD_CHOICES: tuple[str, ...] = ("auto", "bellhop", "analytic")
 """``auto``: the Bellhop table's surrogate if ``assets/tl_table.nc`` exists, else the analytic floor."""
 
 
+FIELD_NAME_ALIASES: dict[str, str] = {"bellhop-gridded": "bellhop"}
+"""A field's own ``name`` (as outputs and recordings say it) -> its choice in :data:`FIELD_CHOICES`."""
+
+
 def field_by_name(
     name: str = "auto", source_depth_m: float = 6.0, table_path: str | Path | None = None
 ) -> TransmissionLossField:
@@ -137,11 +141,13 @@ def field_by_name(
 
     ``bellhop``: :class:`~mute_console.acoustics.tl_table.surrogate.GriddedSurrogate` over the
     shipped table (a missing or stale table is a one-line error). ``analytic``: :class:`AnalyticField`.
-    ``auto``: ``bellhop`` when the table file exists, else ``analytic``. ``table_path``
+    ``auto``: ``bellhop`` when the table file exists, else ``analytic``. A field's own name
+    (``bellhop-gridded``, as recordings name it) is accepted too. ``table_path``
     replaces the shipped ``assets/tl_table.nc``.
     """
     from mute_console.errors import MuteError
 
+    name = FIELD_NAME_ALIASES.get(name, name)
     if name not in FIELD_CHOICES:
         raise MuteError(f"unknown TL field {name!r}; choose one of {', '.join(FIELD_CHOICES)}")
     if name == "analytic":

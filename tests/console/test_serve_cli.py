@@ -61,6 +61,7 @@ def test_serve_starts_warns_on_a_public_bind_and_stops(recording: Path) -> None:
         [*MUTE, "serve", "--replay", str(recording), "--host", "0.0.0.0", "--port", str(port), "--json",
          "--tl", "analytic"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # even from a background job
     )  # fmt: skip
     try:
         lines: list[str] = []

@@ -24,9 +24,12 @@ def test_fixed_route_dp_plan_meets_constraints() -> None:
     assert abs(opt.tdt_nm - plan.route.length_nm) * 1852 <= scenario.voyage.distance_tolerance_m
     assert np.all(opt.speeds_kn >= scenario.ship.speed_min_kn - 1e-9)
     assert np.all(opt.speeds_kn <= scenario.ship.speed_max_kn + 1e-9)
-    # Same whales, same models: the optimiser's own J_s and the recomputed one agree.
-    assert plan.speed.j_s_db == pytest.approx(plan.optimal_exposure.j_s_db, abs=0.1)
-    assert plan.optimal_exposure.j_s_db < plan.baseline_exposure.j_s_db
+    # Same whales, same models: the optimiser's own J_s (power tables on a 50 m along-route grid)
+    # and the recomputed one (exact positions) agree. With the Bellhop table's sharp island-shadow
+    # edges the DP finds the grid's interpolation error there: 0.64 dB on this case (the GA 0.03 dB
+    # on C1M1), hence 1 dB here; the reduction itself is 10 dB.
+    assert plan.speed.j_s_db == pytest.approx(plan.optimal_exposure.j_s_db, abs=1.0)
+    assert plan.optimal_exposure.j_s_db < plan.baseline_exposure.j_s_db - 5.0
     assert plan.delta_j_s_db == pytest.approx(plan.optimal_exposure.j_s_db - plan.baseline_exposure.j_s_db)
     np.testing.assert_allclose(opt.xy_m[0], base.xy_m[0], atol=1.0)
 

@@ -44,6 +44,11 @@ TOPICS = (
 )  # fmt: skip
 
 
+def _interruptible() -> None:
+    """Ctrl-C (SIGINT) reaches the child even when pytest runs in a background job (which ignores it)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @dataclass
 class LiveTwin:
     process: subprocess.Popen[str]
@@ -93,7 +98,10 @@ def live(ros_env_module: dict[str, str], tmp_path_factory: pytest.TempPathFactor
         "--step-s", str(STEP_S), "--no-progress", "--json",
     ]  # fmt: skip
     with open(log, "w") as stderr:
-        process = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=stderr, text=True)
+        process = subprocess.Popen(
+            cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=stderr, text=True,
+            preexec_fn=_interruptible,
+        )  # fmt: skip
     client = TwinClient(int(ros_env_module["ROS_DOMAIN_ID"]), TOPICS)
     twin = LiveTwin(process, client, m.enu_origin(load_scenario(scenario)), log)
     try:

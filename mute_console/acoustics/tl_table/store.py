@@ -66,7 +66,6 @@ from mute_console.paths import ASSETS_DIR, PROJECT_ROOT, data_file
 
 if TYPE_CHECKING:
     from mute_console.acoustics.tl_table.geometry import Radial, SourcePosition
-    from mute_console.acoustics.tl_table.worker import SourceResult
 
 log = logging.getLogger(__name__)
 
@@ -322,8 +321,12 @@ def write_part(parts_dir: Path, result: SourceResult) -> Path:
 
 
 @dataclass(frozen=True)
-class PartData:
-    """A part file read back."""
+class SourceResult:
+    """TL of one source, quantised: ``tl`` int16 ``[bearing, band, depth, range]``.
+
+    What a worker returns (:func:`~.worker.compute_source`) and what a part file holds
+    (:func:`write_part`, :func:`read_part`).
+    """
 
     index: int
     content_hash: str
@@ -335,14 +338,14 @@ class PartData:
     worker: str
 
 
-def read_part(path: Path, with_data: bool = True) -> PartData:
+def read_part(path: Path, with_data: bool = True) -> SourceResult:
     """Read a part file (``with_data=False``: attributes only, empty arrays)."""
     with netCDF4.Dataset(path, "r") as nc:
         nc.set_auto_maskandscale(False)
         a = {k: nc.getncattr(k) for k in nc.ncattrs()}
         tl = np.asarray(nc["tl_code"][:], dtype=np.int16) if with_data else np.empty(0, np.int16)
         status = np.asarray(nc["radial_status"][:], dtype=np.int8) if with_data else np.empty(0, np.int8)
-    return PartData(
+    return SourceResult(
         index=int(a["source_index"]),
         content_hash=str(a["content_hash"]),
         tl=tl,
@@ -354,7 +357,7 @@ def read_part(path: Path, with_data: bool = True) -> PartData:
     )
 
 
-def valid_part(path: Path, index: int, expected_hash: str) -> PartData | None:
+def valid_part(path: Path, index: int, expected_hash: str) -> SourceResult | None:
     """The part's attributes if it exists, is readable and belongs to this table (hash, index); else None."""
     if not path.is_file():
         return None

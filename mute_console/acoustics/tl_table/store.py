@@ -66,6 +66,7 @@ from mute_console.paths import ASSETS_DIR, PROJECT_ROOT, data_file
 
 if TYPE_CHECKING:
     from mute_console.acoustics.tl_table.geometry import Radial, SourcePosition
+    from mute_console.acoustics.tl_table.worker import SourceResult
 
 log = logging.getLogger(__name__)
 
@@ -320,26 +321,10 @@ def write_part(parts_dir: Path, result: SourceResult) -> Path:
     return final
 
 
-@dataclass(frozen=True)
-class SourceResult:
-    """TL of one source, quantised: ``tl`` int16 ``[bearing, band, depth, range]``.
-
-    What a worker returns (:func:`~.worker.compute_source`) and what a part file holds
-    (:func:`write_part`, :func:`read_part`).
-    """
-
-    index: int
-    content_hash: str
-    tl: NDArray[np.int16]
-    radial_status: NDArray[np.int8]
-    status: int
-    message: str
-    compute_s: float
-    worker: str
-
-
 def read_part(path: Path, with_data: bool = True) -> SourceResult:
-    """Read a part file (``with_data=False``: attributes only, empty arrays)."""
+    """Read a part file back as the worker's result (``with_data=False``: attributes only, empty arrays)."""
+    from mute_console.acoustics.tl_table.worker import SourceResult  # worker imports this module
+
     with netCDF4.Dataset(path, "r") as nc:
         nc.set_auto_maskandscale(False)
         a = {k: nc.getncattr(k) for k in nc.ncattrs()}

@@ -259,6 +259,17 @@ class GriddedSurrogate:
         tl = np.where(ok[:, None], acc / norm, np.float32(self.cap_db))  # float32 [n, band]
         return tl, np.where(ok, wsum, 0.0)
 
+    def _within_radials(
+        self, s: NDArray[np.int64], r: NDArray[np.float64], bearing_deg: NDArray[np.float64]
+    ) -> NDArray[np.bool_]:
+        """False where range ``r`` (m) is beyond the table radius or both bracketing radials' ends."""
+        nb = self.bearings_deg.size
+        u = bearing_deg / (360.0 / nb)
+        ib = np.floor(u).astype(np.int64) % nb
+        ends = self.radial_end_m
+        within = (r <= ends[s, ib] + 1e-3) | (r <= ends[s, (ib + 1) % nb] + 1e-3)
+        return within & (r <= self.ranges_m[-1] + 1e-3)
+
     def _lookup_where(
         self,
         need: NDArray[np.bool_],
@@ -267,8 +278,14 @@ class GriddedSurrogate:
         bearing_deg: NDArray[np.float64],
         depth: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]],
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """:meth:`_lookup` for the pairs where ``need``; the others get the cap and no water weight."""
+        """:meth:`_lookup` for the pairs where ``need``; the others get the cap and no water weight.
+
+        Receivers beyond both bracketing radials' ends (behind land: most pairs when a whale is in
+        an island's shadow) are dropped before the gathers; :meth:`_lookup` would give them the
+        cap and no weight too.
+        """
         nf = self.bands.index.size
+        need = need & self._within_radials(s, r, bearing_deg)
         if need.all():
             return self._lookup(s, r, bearing_deg, depth)
         tl = np.full((s.size, nf), self.cap_db, np.float32)

@@ -18,11 +18,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from mute_console.acoustics.propagation import band_transmission_loss, get_model
 from mute_console.acoustics.tl_table.geometry import Radial
 from mute_console.acoustics.tl_table.settings import TLTableSettings
-from mute_console.acoustics.tl_table.store import SourceResult, quantise_tl
+from mute_console.acoustics.tl_table.store import quantise_tl
 
 RADIAL_OK, RADIAL_RETRIED, RADIAL_FAILED, RADIAL_NO_WATER = 0, 1, 2, 3
 RADIAL_STATUS: dict[int, str] = {
@@ -49,6 +50,20 @@ class SourceTask:
     content_hash: str
     settings: TLTableSettings
     radials: tuple[Radial, ...]
+
+
+@dataclass(frozen=True)
+class SourceResult:
+    """TL of one source, quantised: ``tl`` int16 ``[bearing, band, depth, range]`` (see :mod:`.store`)."""
+
+    index: int
+    content_hash: str
+    tl: NDArray[np.int16]
+    radial_status: NDArray[np.int8]
+    status: int
+    message: str
+    compute_s: float
+    worker: str
 
 
 def compute_source(task: SourceTask) -> SourceResult:

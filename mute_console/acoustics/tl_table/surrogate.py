@@ -326,26 +326,34 @@ class GriddedSurrogate:
             a = np.clip((r_ship - _NEAR_START * sep) / ((_NEAR_END - _NEAR_START) * sep + 1e-9), 0.0, 1.0)
             # far: the receiver's own cell seen from the source, moved to the ship's range
             tl_geo, w_geo = self._lookup_where(a > 0.0, s, r, bearing, depth)
-            correction = SPREADING_DB_PER_DECADE * np.log10(np.maximum(r_ship, r0) / np.maximum(r, r0))
-            tl_geo = tl_geo + correction.astype(np.float32)[:, None]
             # near: the source's field translated to the ship (same range and bearing as ship->receiver)
             tl_tr, w_tr = self._lookup_where(a < 1.0, s, r_ship, bearing_ship, depth)
             g, t = w_geo > 0, w_tr > 0
             w_src = (1.0 - a) * t + a * g  # 0 = translated, 1 = geometric
-            aa = a.astype(np.float32)[:, None]
+            f = near.weight[:, k] * w_src
+            wsum += f
+            rows = np.flatnonzero(f > 0)  # the band arithmetic only where this source is heard
+            if rows.size == 0:
+                continue
+            g, t, ar = g[rows], t[rows], a[rows]
+            correction = SPREADING_DB_PER_DECADE * np.log10(
+                np.maximum(r_ship[rows], r0) / np.maximum(r[rows], r0)
+            )
+            geo = tl_geo[rows] + correction.astype(np.float32)[:, None]
+            tr = tl_tr[rows]
+            aa = ar.astype(np.float32)[:, None]
             tl_k = np.where(
                 (g & t)[:, None],
-                (1.0 - aa) * tl_tr + aa * tl_geo,
-                np.where(g[:, None], tl_geo, np.where(t[:, None], tl_tr, cap)),
+                (1.0 - aa) * tr + aa * geo,
+                np.where(g[:, None], geo, np.where(t[:, None], tr, cap)),
             )
-            f = near.weight[:, k] * w_src
             intensity = np.exp(tl_k * np.float32(-0.1 * np.log(10.0)))  # 10^(-TL/10)
-            acc += f.astype(np.float32)[:, None] * np.where((f > 0)[:, None], intensity, np.float32(0.0))
-            wsum += f
-        ok = wsum > _MIN_WATER_WEIGHT
-        mean_intensity = acc / np.where(ok, wsum, 1.0)[:, None]
-        tl = np.where(ok[:, None], -10.0 * np.log10(np.maximum(mean_intensity, 1e-300)), self.cap_db)
-        return np.minimum(tl, self.cap_db)
+            acc[rows] += f[rows].astype(np.float32)[:, None] * intensity
+        ok = np.flatnonzero(wsum > _MIN_WATER_WEIGHT)
+        tl = np.full((n, nf), self.cap_db)  # no source hears the receiver: the cap
+        mean_intensity = acc[ok].astype(np.float64) / wsum[ok][:, None]
+        tl[ok] = np.minimum(-10.0 * np.log10(np.maximum(mean_intensity, 1e-300)), self.cap_db)
+        return tl
 
 
 def surrogate_from_file(

@@ -249,11 +249,7 @@ class GriddedSurrogate:
         # one gather of the 8 corners, float32 like the grid (the gathers are memory-bound)
         corners = flat[cells].astype(np.float32)  # int16 codes [n, 8, band]
         acc = np.einsum("nc,ncf->nf", weights.astype(np.float32), corners, optimize=False) * self._quantum
-        ends = self.radial_end_m[s]
-        rows = np.arange(n)
-        beyond = (r > ends[rows, ib] + 1e-3) & (r > ends[rows, ib1] + 1e-3)
-        beyond |= r > self.ranges_m[-1] + 1e-3
-        wsum[beyond] = 0.0
+        wsum[~self._within_radials(s, r, bearing_deg)] = 0.0
         ok = wsum > _MIN_WATER_WEIGHT
         norm = np.where(ok, wsum, 1.0).astype(np.float32)[:, None]
         tl = np.where(ok[:, None], acc / norm, np.float32(self.cap_db))  # float32 [n, band]

@@ -217,7 +217,8 @@ class GriddedSurrogate:
         Returns TL ``[n, band]`` and the interpolation weight that fell on water cells
         (``[n]``, 0-1): cap cells (land, beyond a radial's end, zero field in any band) get no weight and
         the others are renormalised, so a cap never leaks into a water value. Where no weight is
-        left (or the receiver is beyond both bracketing radials' ends) the TL is the cap.
+        left the TL is the cap. Every receiver must be within a bracketing radial's end
+        (:meth:`_within_radials`); :meth:`_lookup_where`, the only caller, drops the others.
         """
         n, nf = s.size, self.bands.index.size
         nb, nr = self.bearings_deg.size, self.ranges_m.size
@@ -249,7 +250,6 @@ class GriddedSurrogate:
         # one gather of the 8 corners, float32 like the grid (the gathers are memory-bound)
         corners = flat[cells].astype(np.float32)  # int16 codes [n, 8, band]
         acc = np.einsum("nc,ncf->nf", weights.astype(np.float32), corners, optimize=False) * self._quantum
-        wsum[~self._within_radials(s, r, bearing_deg)] = 0.0
         ok = wsum > _MIN_WATER_WEIGHT
         norm = np.where(ok, wsum, 1.0).astype(np.float32)[:, None]
         tl = np.where(ok[:, None], acc / norm, np.float32(self.cap_db))  # float32 [n, band]

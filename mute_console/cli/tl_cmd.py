@@ -326,6 +326,14 @@ def _add_validate(actions: argparse._SubParsersAction) -> None:  # type: ignore[
     p.add_argument("--n-bearings", type=int_in(1, 360), default=4, help="radials per held-out source (4)")
     p.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="random seed (0)")
     p.add_argument(
+        "--pairs",
+        choices=("planning", "uniform"),
+        default="planning",
+        help="planning (default): whales drawn from the sightings density at SRKW depths around ships "
+        "on the lane, the pairs the planner evaluates (targets: median <= 1 dB, p95 <= 3 dB); uniform: "
+        "log-uniform ranges and uniform depths on random bearings (p95 <= 4 dB)",
+    )
+    p.add_argument(
         "--rbf-centres",
         type=int_in(1, 100_000),
         default=3000,
@@ -369,6 +377,7 @@ def _validate(args: argparse.Namespace) -> int:
         n_bearings=args.n_bearings,
         seed=args.seed,
         rbf_options={"max_centres": args.rbf_centres},
+        kind=args.pairs,
     )
     code = 0 if report["targets"]["all_met"] else 1
     if args.json:
@@ -376,7 +385,7 @@ def _validate(args: argparse.Namespace) -> int:
         return code
     print(
         f"{report['table']} ({report['model']}): {report['n_held_out_sources']} held-out sources, "
-        f"{report['n_pairs']} pairs, reference {report['reference_compute_s']:.1f} s"
+        f"{report['n_pairs']} {report['pairs']} pairs, reference {report['reference_compute_s']:.1f} s"
     )
     print(f"{'surrogate':16s} {'bb median':>9s} {'bb p95':>7s} {'pairs/s':>10s} {'fit s':>7s}")
     for entry in report["surrogates"].values():

@@ -99,10 +99,12 @@ class WhaleDensity:
         rng: np.random.Generator,
         accept: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.bool_]],
         max_rounds: int = MAX_SAMPLE_ROUNDS,
+        allow_fewer: bool = False,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``n`` KDE points (UTM m) for which ``accept(x, y)`` holds, by batched rejection.
 
-        Raises :class:`MuteError` if ``max_rounds`` batches do not yield ``n`` points.
+        If ``max_rounds`` batches do not yield ``n`` points: the points found when
+        ``allow_fewer``, else :class:`MuteError`.
         """
         if n < 1:
             raise MuteError(f"number of whales must be at least 1, got {n}")
@@ -120,6 +122,8 @@ class WhaleDensity:
             have += int(ok.sum())
             if have >= n:
                 return np.concatenate(xs)[:n], np.concatenate(ys)[:n]
+        if allow_fewer:
+            return np.concatenate(xs), np.concatenate(ys)
         rate = have / max(drawn, 1)
         raise MuteError(
             f"could place only {have} of {n} whales in water after {drawn} KDE draws "

@@ -73,7 +73,9 @@ def rbf(table: TLTable) -> PaperRBFSurrogate:
 @pytest.fixture(scope="module")
 def report(table_path: Path, table: TLTable) -> dict[str, Any]:
     table.close()
-    return validate(table_path, n_sources=2, n_receivers=48, seed=3, rbf_options={"max_centres": 300})
+    return validate(
+        table_path, n_sources=2, n_receivers=48, seed=3, rbf_options={"max_centres": 300}, kind="uniform"
+    )
 
 
 def test_rbf_protocol_and_shapes(rbf: PaperRBFSurrogate, table: TLTable) -> None:
@@ -169,3 +171,21 @@ def test_cli_validate_missing_table(tmp_path: Path, capsys: pytest.CaptureFixtur
     captured = capsys.readouterr()
     assert captured.out == ""
     assert captured.err.startswith("error: ") and "--table: no such file" in captured.err
+
+
+def test_validate_planning_pairs(table_path: Path, table: TLTable) -> None:
+    """The default pairs are the planner's: KDE whales at SRKW depths, within the table's reach."""
+    table.close()
+    kw: dict[str, Any] = {"n_sources": 2, "n_receivers": 48, "seed": 3, "rbf_options": {"max_centres": 300}}
+    got = validate(table_path, **kw)
+    assert got["pairs"] == "planning" and got["n_pairs"] > 20
+    ranges, depths = got["pair_range_m_quantiles"], got["pair_depth_m_quantiles"]
+    assert float(table.ranges_m[0]) <= ranges["p10"] <= ranges["p90"] <= SMALL.radius_m
+    assert depths["p10"] >= 1.0 and depths["p50"] < 20.0  # three in four whales are in the top 20 m
+    assert "gridded_broadband_p95_le_3db" in got["targets"]
+    again = validate(table_path, **kw)
+    assert again["n_pairs"] == got["n_pairs"]
+    assert (
+        again["surrogates"]["gridded"]["broadband_abs_error_db"]
+        == got["surrogates"]["gridded"]["broadband_abs_error_db"]
+    )

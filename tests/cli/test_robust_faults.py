@@ -236,3 +236,63 @@ def test_signals_during_simulate_record_and_plan_out(twin: tuple[Path, Path], tm
                 assert json.loads((out / "o" / "plan.json").read_bytes())["scenario"] == "T30"
             else:
                 assert load_recording(out / "r.mcap").complete
+
+
+PRECOMPUTE = ["tl", "precompute", "--model", "analytic", "--limit-sources", "16", "--radials", "8",
+              "--radius-km", "3", "--bands", "125", "1000", "--workers", "1", "--no-progress",
+              "--out", "t.nc"]  # fmt: skip
+"""A small analytic table: many quick sources, so a signal lands between part files."""
+
+
+def test_signals_during_tl_precompute_keep_the_parts_and_resume(tmp_path: Path) -> None:
+    """SIGINT / SIGTERM / kill -9 mid-precompute: every saved part stays readable and a rerun finishes
+    the table, equal to an uninterrupted one (same content hash)."""
+    from mute_console.acoustics.tl_table import load_tl_table
+
+    rng = random.Random(SEED)
+    runs = {}
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        out = tmp_path / f"tl-{sig.name}"
+        out.mkdir()
+        runs[sig] = (out, _start(PRECOMPUTE, out))
+    reference = tmp_path / "tl-reference"
+    reference.mkdir()
+    for sig, (out, proc) in runs.items():
+        parts = out / "t.nc.parts"
+        t0 = time.monotonic()
+        while not any(parts.glob("src_*.nc")):
+            assert proc.poll() is None, f"ended before its first part: {proc.communicate()}"
+            assert time.monotonic() - t0 < 300, "no part file after 300 s"
+            time.sleep(0.05)
+        time.sleep(rng.uniform(0.0, 1.0))
+        proc.send_signal(sig)
+    finished = _start(PRECOMPUTE, reference)
+    for sig, (out, proc) in runs.items():
+        _, stderr = proc.communicate(timeout=300)
+        code = proc.returncode
+        assert "Traceback" not in stderr, stderr
+        if sig == signal.SIGKILL:
+            assert code in (0, -signal.SIGKILL)
+        elif code != 0:
+            assert code == (130 if sig == signal.SIGINT else 143), stderr
+            last = [x for x in stderr.splitlines() if x.strip()][-1]
+            assert last in ("interrupted", "terminated (SIGTERM)"), stderr
+        if code != 0:
+            assert not (out / "t.nc").exists()  # an unfinished table is never assembled
+        parts = out / "t.nc.parts"
+        stray = [p.name for p in parts.glob(".*.tmp*")] if parts.exists() else []
+        if sig != signal.SIGKILL:
+            assert not stray, stray  # temporary files are removed on the way out
+    assert finished.wait(timeout=300) == 0, finished.communicate()
+    want = load_tl_table(reference / "t.nc")
+    expected = want.content_hash
+    want.close()
+    for sig, (out, _) in runs.items():
+        again = subprocess.run([str(MUTE), *PRECOMPUTE, "--json"], cwd=out, capture_output=True, text=True,
+                               timeout=300, preexec_fn=_default_sigint)  # fmt: skip
+        assert again.returncode == 0, again.stderr
+        report = json.loads(again.stdout)
+        assert report["n_done_before"] >= 1 or report.get("up_to_date"), report  # the saved parts were reused
+        got = load_tl_table(out / "t.nc")
+        assert got.content_hash == expected, sig.name
+        got.close()

@@ -6,14 +6,25 @@ Method (:func:`validate`):
    between consecutive table sources on the centreline (offset 0), so never
    a table source; ``n_sources`` of them are drawn at random (``seed``)
    among those in water at least ``min_source_water_depth_m`` deep.
-2. **Receivers.** Per held-out source, ``n_bearings`` random bearings whose
-   radial has water (the radial environments are built exactly as the
-   table's, :func:`~.geometry.radials_for_source`, cut at land or the grid
-   edge, at most the table radius); ``n_receivers`` receivers split over
-   them, at ranges log-uniform between the table's first range and the
-   radial end or the table radius less the distance to the nearest table
-   source, whichever is nearer (TL changes fastest near the ship) and depths uniform in the
-   table's depth span, above the seabed at that range.
+2. **Receivers** (``pairs``):
+
+   * ``planning`` (default): the pairs the planner evaluates. Whales are drawn
+     from the sightings KDE in valid habitat (:mod:`mute_console.whales`),
+     kept where they are between the table's first range and the table
+     radius less the distance to the nearest table source; ``n_bearings``
+     of them set the radial bearings, and the draws within
+     ``PLANNING_SNAP_DEG`` of such a bearing are moved onto it at their own
+     range (at most ``n_receivers`` per source, fewer where whales are
+     rare); depths from the SRKW depth model, clipped to the table's depth
+     span and the seabed there.
+   * ``uniform``: per held-out source, ``n_bearings`` random bearings whose
+     radial has water (the radial environments are built exactly as the
+     table's, :func:`~.geometry.radials_for_source`, cut at land or the grid
+     edge, at most the table radius); ``n_receivers`` receivers split over
+     them, at ranges log-uniform between the table's first range and the
+     radial end or the table radius less the distance to the nearest table
+     source, whichever is nearer (TL changes fastest near the ship) and
+     depths uniform in the table's depth span, above the seabed at that range.
 3. **Reference.** One :func:`~mute_console.acoustics.propagation.radial_band_tl`
    run per bearing with the table's model, options, band mode, frequencies
    per band and absorption, on the grid of that bearing's receiver ranges x
@@ -27,15 +38,17 @@ Method (:func:`validate`):
    query throughput (pairs/s: the pairs tiled to at least
    ``min_timing_pairs`` per call, so per-call overhead does not dominate,
    repeated for at least ``min_timing_s``).
-5. **Targets.** Gridded broadband median <= 1 dB and p95 <= 4 dB, both
-   smaller than the RBF's, and >= 10x the RBF's throughput.
+5. **Targets.** Gridded broadband median <= 1 dB and p95 <= 3 dB on the
+   planning pairs (4 dB on the uniform pairs, which put half the receivers
+   within a few hundred metres of the ship), both smaller than the RBF's,
+   and >= 10x the RBF's throughput.
 """
 
 from __future__ import annotations
 
 import os
 import time
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -58,12 +71,26 @@ from mute_console.acoustics.tl_table.surrogate import GriddedSurrogate
 from mute_console.data.environment import Environment, load_environment
 from mute_console.data.geo import utm_to_latlon
 from mute_console.errors import MuteError
+from mute_console.whales.depth import SRKW_DEPTH, clip_depth
+from mute_console.whales.placement import habitat_for, whale_density
 
 SHIP = {"ship_class": "other", "length_ft": 684.97, "speed_kn": 12.7}
 """The ship of the broadband received-level error (the paper scenarios' container ship)."""
 
-TARGETS = {"broadband_median_db": 1.0, "broadband_p95_db": 4.0, "throughput_ratio": 10.0}
-"""Acceptance targets of the gridded surrogate (see the module doc)."""
+PairKind = Literal["planning", "uniform"]
+"""How receivers are placed around the held-out sources (module doc)."""
+
+TARGETS: dict[str, dict[str, float]] = {
+    "planning": {"broadband_median_db": 1.0, "broadband_p95_db": 3.0, "throughput_ratio": 10.0},
+    "uniform": {"broadband_median_db": 1.0, "broadband_p95_db": 4.0, "throughput_ratio": 10.0},
+}
+"""Acceptance targets of the gridded surrogate per pair kind (see the module doc)."""
+
+PLANNING_SNAP_DEG = 1.0
+"""A KDE whale within this bearing (deg) of a reference radial is moved onto it, at its own range."""
+
+PLANNING_DRAWS_PER_RECEIVER = 200
+"""KDE draws per wanted receiver (most fall off the reference bearings)."""
 
 RANGE_BINS_M = ((0.0, 500.0), (500.0, 2000.0), (2000.0, 10_000.0), (10_000.0, np.inf))
 """Ship-receiver range bins (m) of the broadband error breakdown."""
@@ -143,6 +170,81 @@ def _receivers_on(
     return np.round(np.asarray(r_out), 1), np.round(np.asarray(z_out), 2)
 
 
+Placed = list[tuple[Radial, NDArray[np.float64], NDArray[np.float64]]]
+"""Receivers of one held-out source: (radial, ranges m, depths m) per reference bearing."""
+
+
+def _uniform_receivers(
+    env: Environment,
+    s: TLTableSettings,
+    source: SourcePosition,
+    r_span: tuple[float, float],
+    z_span: tuple[float, float],
+    n_receivers: int,
+    n_bearings: int,
+    rng: np.random.Generator,
+) -> Placed:
+    """``uniform`` pairs: random water bearings, log-uniform ranges, uniform depths (module doc)."""
+    candidates = rng.uniform(0.0, 360.0, 8 * n_bearings)
+    radials = radials_for_source(env, _Bearings(s, candidates), source)  # type: ignore[arg-type]
+    usable = [rad for rad in radials if rad.env is not None and min(rad.end_m, r_span[1]) > 2.0 * r_span[0]][
+        :n_bearings
+    ]
+    counts = np.diff(np.linspace(0, n_receivers, len(usable) + 1).round().astype(int))
+    out: Placed = []
+    for radial, count in zip(usable, counts, strict=True):
+        r, z = _receivers_on(radial, int(count), r_span, z_span, rng)
+        out.append((radial, r, z))
+    return out
+
+
+def _planning_receivers(
+    env: Environment,
+    s: TLTableSettings,
+    source: SourcePosition,
+    r_span: tuple[float, float],
+    z_span: tuple[float, float],
+    n_receivers: int,
+    n_bearings: int,
+    rng: np.random.Generator,
+) -> Placed:
+    """``planning`` pairs: KDE whales around the source, snapped onto reference bearings (module doc)."""
+    habitat = habitat_for(env)
+    density = whale_density(env)
+    r_lo, r_hi = r_span
+    if r_hi <= 2.0 * r_lo:
+        return []
+
+    def near(x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.bool_]:
+        d = np.hypot(x - source.x_m, y - source.y_m)
+        ok = (d >= r_lo) & (d <= r_hi)
+        ok[ok] = habitat.valid_points(x[ok], y[ok])  # the habitat test is the costly one
+        return ok
+
+    want = PLANNING_DRAWS_PER_RECEIVER * n_receivers
+    x, y = density.sample_xy(want, rng, near, allow_fewer=True)
+    if x.size == 0:
+        return []
+    bearing = np.degrees(np.arctan2(x - source.x_m, y - source.y_m)) % 360.0
+    rng_m = np.hypot(x - source.x_m, y - source.y_m)
+    anchors = np.unique(np.round(bearing[rng.choice(x.size, size=min(n_bearings, x.size), replace=False)], 2))
+    radials = radials_for_source(env, _Bearings(s, anchors), source)  # type: ignore[arg-type]
+    per_radial = max(1, n_receivers // max(len(radials), 1))
+    out: Placed = []
+    for radial in radials:
+        if radial.env is None:
+            continue
+        off = np.abs((bearing - radial.bearing_deg + 180.0) % 360.0 - 180.0)
+        r = rng_m[(off <= PLANNING_SNAP_DEG) & (rng_m <= radial.end_m)][:per_radial]
+        if r.size == 0:
+            continue
+        seabed = np.asarray(radial.env.bottom_depth_at(r), float)
+        z = clip_depth(SRKW_DEPTH.sample(r.size, rng), seabed, max_depth_m=z_span[1])
+        ok = np.isfinite(seabed) & (z < seabed)
+        out.append((radial, np.round(r[ok], 1), np.round(z[ok], 2)))
+    return out
+
+
 def reference_pairs(
     table: TLTable,
     env: Environment,
@@ -150,6 +252,7 @@ def reference_pairs(
     n_receivers: int,
     n_bearings: int,
     rng: np.random.Generator,
+    kind: PairKind = "planning",
 ) -> dict[str, Any]:
     """Source/receiver pairs around the held-out sources and their TL from the table's model directly."""
     s = table.settings
@@ -162,17 +265,14 @@ def reference_pairs(
     for source in sources:
         # stay within the table radius of the nearest table source, so the table can answer
         offset = float(np.min(np.linalg.norm(table_xy - [source.x_m, source.y_m], axis=-1)))
-        r_max = float(s.radius_m) - offset
-        candidates = rng.uniform(0.0, 360.0, 8 * n_bearings)
-        radials = radials_for_source(env, _Bearings(s, candidates), source)  # type: ignore[arg-type]
-        usable = [rad for rad in radials if rad.env is not None and min(rad.end_m, r_max) > 2.0 * r_min][
-            :n_bearings
-        ]
-        counts = np.diff(np.linspace(0, n_receivers, len(usable) + 1).round().astype(int))
+        r_span = (r_min, float(s.radius_m) - offset)
+        if kind == "planning":
+            placed = _planning_receivers(env, s, source, r_span, z_span, n_receivers, n_bearings, rng)
+        else:
+            placed = _uniform_receivers(env, s, source, r_span, z_span, n_receivers, n_bearings, rng)
         used: list[float] = []
         n_here = 0
-        for radial, count in zip(usable, counts, strict=True):
-            r, z = _receivers_on(radial, int(count), (r_min, r_max), z_span, rng)
+        for radial, r, z in placed:
             if r.size == 0:
                 continue
             r_grid, ir = np.unique(r, return_inverse=True)
@@ -239,6 +339,12 @@ def _throughput(
     return out, z.size * reps / max(elapsed, 1e-12)
 
 
+def _quantiles(values: NDArray[np.float64]) -> dict[str, float]:
+    """p10/p50/p90 of ``values`` (the pair distribution, for the report)."""
+    q = np.percentile(values, [10, 50, 90]) if values.size else [np.nan] * 3
+    return {"p10": float(q[0]), "p50": float(q[1]), "p90": float(q[2])}
+
+
 def _stats(err: NDArray[np.float64]) -> dict[str, float | None]:
     e = np.abs(err[np.isfinite(err)])
     if e.size == 0:
@@ -262,20 +368,24 @@ def validate(
     min_timing_s: float = 0.3,
     min_timing_pairs: int = 20_000,
     rbf_options: dict[str, Any] | None = None,
+    kind: PairKind = "planning",
 ) -> dict[str, Any]:
     """Validate both surrogates of a table on held-out sources (module doc); a JSON-ready report.
 
-    ``n_receivers`` receivers per held-out source on ``n_bearings`` bearings; ``rbf_options`` go
-    to :class:`PaperRBFSurrogate`.
+    ``n_receivers`` receivers per held-out source on ``n_bearings`` bearings, placed as ``kind``
+    says; ``rbf_options`` go to :class:`PaperRBFSurrogate`.
     """
     if n_sources < 1 or n_receivers < 1 or n_bearings < 1:
         raise MuteError("need --n-sources, --n-receivers and bearings >= 1")
+    if kind not in TARGETS:
+        raise MuteError(f"unknown pair kind {kind!r}: use one of {', '.join(TARGETS)}")
+    goal = TARGETS[kind]
     rng = np.random.default_rng(seed)
     table = load_tl_table(table_path, on_stale=on_stale)
     try:
         env = load_environment()
         sources = held_out_sources(table, env, n_sources, rng)
-        pairs = reference_pairs(table, env, sources, n_receivers, n_bearings, rng)
+        pairs = reference_pairs(table, env, sources, n_receivers, n_bearings, rng, kind)
     finally:
         table.close()
     bands = table.bands
@@ -336,11 +446,13 @@ def validate(
 
     ratio = g["throughput_pairs_per_s"] / max(r["throughput_pairs_per_s"], 1e-12)
     targets = {
-        "gridded_broadband_median_le_1db": le(gb["median"], TARGETS["broadband_median_db"]),
-        "gridded_broadband_p95_le_4db": le(gb["p95"], TARGETS["broadband_p95_db"]),
+        f"gridded_broadband_median_le_{goal['broadband_median_db']:g}db": le(
+            gb["median"], goal["broadband_median_db"]
+        ),
+        f"gridded_broadband_p95_le_{goal['broadband_p95_db']:g}db": le(gb["p95"], goal["broadband_p95_db"]),
         "gridded_median_below_rbf": lt(gb["median"], rb["median"]),
         "gridded_p95_below_rbf": lt(gb["p95"], rb["p95"]),
-        "gridded_throughput_ge_10x_rbf": ratio >= TARGETS["throughput_ratio"],
+        f"gridded_throughput_ge_{goal['throughput_ratio']:g}x_rbf": ratio >= goal["throughput_ratio"],
     }
     targets["all_met"] = all(targets.values())
     s = table.settings
@@ -350,8 +462,11 @@ def validate(
         "model": s.model,
         "model_options": s.model_options_dict,
         "seed": seed,
+        "pairs": kind,
         "n_held_out_sources": len(sources),
         "n_pairs": int(pairs["depth_m"].size),
+        "pair_range_m_quantiles": _quantiles(ship_range),
+        "pair_depth_m_quantiles": _quantiles(pairs["depth_m"]),
         "reference_compute_s": pairs["compute_s"],
         "held_out_sources": pairs["sources"],
         "ship": dict(SHIP),

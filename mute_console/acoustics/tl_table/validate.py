@@ -34,7 +34,8 @@ Method (:func:`validate`):
    table, answer the same pairs. Reported per surrogate: median and p95 of
    |TL error| per band, of |broadband received-level error| for a JOMOPANS-ECHO
    ship (class ``other``, 684.97 ft, 12.7 kn: band source levels minus TL,
-   power-summed), also by ship-receiver range bin, the fit time, and the
+   power-summed; pairs where both levels are below ``AUDIBLE_FLOOR_DB`` left
+   out), also by ship-receiver range bin, the fit time, and the
    query throughput (pairs/s: the pairs tiled to at least
    ``min_timing_pairs`` per call, so per-call overhead does not dominate,
    repeated for at least ``min_timing_s``).
@@ -91,6 +92,12 @@ PLANNING_SNAP_DEG = 1.0
 
 PLANNING_DRAWS_PER_RECEIVER = 200
 """KDE draws per wanted receiver (most fall off the reference bearings)."""
+
+AUDIBLE_FLOOR_DB = 60.0
+"""Broadband level (dB re 1 uPa) below which a pair is left out of the broadband error: far below
+the ambient noise of the Salish Sea, so no hydrophone or whale registers it, while rays that barely
+reach (a few bottom bounces over a shoal) give arbitrary numbers such as -170 dB there. Counted as
+``n_pairs_below_floor``; ``broadband_abs_error_all_pairs_db`` keeps every pair."""
 
 RANGE_BINS_M = ((0.0, 500.0), (500.0, 2000.0), (2000.0, 10_000.0), (10_000.0, np.inf))
 """Ship-receiver range bins (m) of the broadband error breakdown."""
@@ -407,8 +414,12 @@ def validate(
         with np.errstate(invalid="ignore"):
             err_bb = rl - rl_ref
             err_band = tl - pairs["tl_db"]
-        bb = _stats(err_bb)
         finite = np.isfinite(err_bb)
+        heard = np.fmax(rl, rl_ref) >= AUDIBLE_FLOOR_DB
+        below_floor = int((finite & ~heard).sum())
+        all_pairs = _stats(err_bb)
+        finite &= heard
+        bb = _stats(err_bb[finite])
         bb["mean_signed"] = float(np.mean(err_bb[finite])) if finite.any() else None
         by_range = []
         for lo, hi in RANGE_BINS_M:
@@ -421,7 +432,9 @@ def validate(
             "band_abs_error_db": _band_stats(err_band),
             "broadband_abs_error_db": bb,
             "broadband_abs_error_by_range_db": by_range,
+            "broadband_abs_error_all_pairs_db": all_pairs,
             "n_pairs_compared": int(finite.sum()),
+            "n_pairs_below_floor": below_floor,
         }
         if isinstance(field, PaperRBFSurrogate):
             entry.update(

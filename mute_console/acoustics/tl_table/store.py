@@ -38,7 +38,6 @@ always complete.
 
 from __future__ import annotations
 
-import ast
 import hashlib
 import importlib.metadata
 import json
@@ -50,7 +49,6 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from datetime import UTC, datetime
-from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -63,6 +61,7 @@ from mute_console.acoustics.bands import BandSet
 from mute_console.acoustics.tl_table.settings import TLTableSettings
 from mute_console.errors import MuteError
 from mute_console.paths import ASSETS_DIR, PROJECT_ROOT, data_file
+from mute_console.provenance import file_sha256, python_files, source_fingerprint
 
 if TYPE_CHECKING:
     from mute_console.acoustics.tl_table.geometry import Radial, SourcePosition
@@ -137,58 +136,25 @@ def dequantise_tl(codes: NDArray[np.int16], quantum_db: float) -> NDArray[np.flo
 
 
 # ------------------------------------------------------------------ provenance
-@cache
-def _sha256_file(path: str, size: int, mtime_ns: int) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def _fingerprint(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     st = path.stat()
-    digest = _sha256_file(str(path), st.st_size, st.st_mtime_ns)
-    return {"size": st.st_size, "sha256": digest}, {"mtime_utc": _utc(st.st_mtime)}
+    return {"size": st.st_size, "sha256": file_sha256(path)}, {"mtime_utc": _utc(st.st_mtime)}
 
 
 def _utc(timestamp: float) -> str:
     return datetime.fromtimestamp(timestamp, UTC).isoformat(timespec="seconds")
 
 
-def _strip_docstrings(tree: ast.AST) -> ast.AST:
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
-            body = node.body
-            first = body[0] if body else None
-            value = first.value if isinstance(first, ast.Expr) else None
-            if isinstance(value, ast.Constant) and isinstance(value.value, str):
-                node.body = body[1:] or [ast.Pass()]
-    return tree
-
-
 def code_fingerprint() -> str:
     """SHA-256 (16 hex) of the TL-computing code's syntax trees, docstrings/comments/formatting ignored."""
-    h = hashlib.sha256()
-    for rel in CODE_FILES:
-        root = PROJECT_ROOT / rel
-        files = sorted(root.glob("*.py")) if root.is_dir() else [root]
-        for path in files:
-            if not path.is_file():
-                continue
-            tree = _strip_docstrings(ast.parse(path.read_text(), filename=str(path)))
-            h.update(str(path.relative_to(PROJECT_ROOT)).encode())
-            h.update(ast.dump(tree, include_attributes=False).encode())
-    return h.hexdigest()[:16]
+    return source_fingerprint(python_files(PROJECT_ROOT, CODE_FILES), PROJECT_ROOT)[:16]
 
 
 def _bellhop_fingerprint() -> dict[str, Any]:
     from mute_console.acoustics.propagation.bellhop import bellhop_executable
 
     try:
-        exe = bellhop_executable()
-        st = exe.stat()
-        digest = _sha256_file(str(exe), st.st_size, st.st_mtime_ns)
+        digest = file_sha256(bellhop_executable())
     except MuteError:
         digest = None
     try:

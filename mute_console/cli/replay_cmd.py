@@ -47,7 +47,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def _run(args: argparse.Namespace) -> int:
-    from mute_console.sim.replay import describe_recovery, load_recording, replay_exposure
+    from mute_console.io.mcap_reader import load_recording
+    from mute_console.sim.replay import describe_recovery, replay_exposure
 
     rec = load_recording(args.recording)
     field = None

@@ -63,7 +63,7 @@ def _recorder(state: Any, path: Path, metadata: dict[str, str]) -> Any:
     from mute_console.errors import MuteError
 
     try:
-        from mute_console.sim.recording import McapRecorder
+        from mute_console.io.mcap_writer import McapRecorder
     except ImportError as exc:
         raise MuteError(f"--record is not available: {exc}") from None
     return McapRecorder(state, path, metadata=metadata)
@@ -84,6 +84,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
     from mute_console.data.environment import load_environment
     from mute_console.errors import MuteError
+    from mute_console.io.step_log import write_step_log
     from mute_console.planning.plan import plan_scenario
     from mute_console.scenario import load_scenario
     from mute_console.scenario_checks import check_against_environment
@@ -179,7 +180,7 @@ def _simulate(args: argparse.Namespace) -> int:
             summary = sim.run()
         finally:  # an interrupted run still leaves its step log, labelled partial if it did not finish
             if log_path is not None:
-                sim.logger.to_csv(log_path, complete=sim.finished)
+                write_step_log(sim.logger, log_path, complete=sim.finished)
         run_wall_s = time.perf_counter() - t1
         if recorder is not None:
             recorder.run_complete = bool(summary["finished"])

@@ -19,7 +19,8 @@ from numpy.typing import NDArray
 from mute_console.acoustics import metrics
 from mute_console.data.geo import utm_to_latlon
 from mute_console.errors import MuteError
-from mute_console.sim.replay import Recording, load_recording
+from mute_console.io.mcap_reader import load_recording
+from mute_console.sim.replay import Recording
 from mute_console.sim.state import ShipState, WhalesState
 
 

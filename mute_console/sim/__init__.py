@@ -1,1 +1,1 @@
-"""Digital-twin runtime: shared state, clock, agents, recording, replay (no rclpy, no viser)."""
+"""Digital-twin runtime: shared state, clock, agents, logger, playback, replay (no rclpy, no viser)."""

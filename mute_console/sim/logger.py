@@ -7,16 +7,14 @@ depth (m), received level broadband and per band (dB re 1 uPa) and the SEL
 accumulated since departure (dB re 1 uPa^2 h).
 
 Whales can appear during a run (detections); the array views pad steps before
-a whale existed with NaN. :meth:`VoyageLogger.to_csv` exports one row per step
-and whale.
+a whale existed with NaN. :func:`mute_console.io.step_log.write_step_log`
+exports one row per step and whale.
 """
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -122,43 +120,3 @@ class VoyageLogger:
         """J_s of the run: the mean over whales of their SEL (dB re 1 uPa^2 h); NaN with no steps."""
         sel = list(self.final_sel_db().values())
         return float(mean_sel_db(sel)) if sel else math.nan
-
-    def to_csv(self, path: str | Path, complete: bool = True) -> Path:
-        """One row per step and whale (ship fields repeated), written atomically; the file written.
-
-        ``complete=False`` (the run stopped early) writes ``PATH.partial`` instead, so a log of an
-        earlier full run at ``PATH`` is kept.
-        """
-        from mute_console.outputs import atomic_path
-
-        path = Path(path)
-        if not complete:
-            path = path.with_name(path.name + ".partial")
-        with atomic_path(path) as tmp:
-            self._write_csv(tmp)
-        return path
-
-    def _write_csv(self, tmp: Path) -> None:
-        fields = [
-            "step", "t_s", "dt_s", "ship_lat", "ship_lon", "ship_x_m", "ship_y_m", "heading_deg", "speed_kn",
-            "source_level_db", "external", "whale", "detected", "whale_lat", "whale_lon", "whale_depth_m",
-            "received_db", "cumulative_sel_db",
-        ]  # fmt: skip
-        with tmp.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(fields)
-            for r in self.records:
-                s, w = r.ship, r.whales
-                head = [
-                    r.index, f"{r.t_s:.3f}", f"{r.dt_s:.3f}", f"{s.lat:.7f}", f"{s.lon:.7f}", f"{s.x_m:.2f}",
-                    f"{s.y_m:.2f}", f"{s.heading_deg:.3f}", f"{s.speed_kn:.4f}", f"{s.source_level_db:.3f}",
-                    int(s.external),
-                ]  # fmt: skip
-                for j, wid in enumerate(w.ids):
-                    detected = bool(w.detected[j]) if j < len(w.detected) else False
-                    writer.writerow(
-                        [
-                            *head, wid, int(detected), f"{w.lat[j]:.7f}", f"{w.lon[j]:.7f}",
-                            f"{w.depth_m[j]:.2f}", f"{w.received_db[j]:.4f}", f"{w.cumulative_sel_db[j]:.5f}",
-                        ]
-                    )  # fmt: skip

@@ -4,7 +4,7 @@ Each case is planned (``plan_scenario``, DP speeds by default: deterministic,
 unlike the time-budgeted GA), then both voyages are sailed by the headless
 twin (:class:`~mute_console.sim.runner.Simulation`, one step per exposure
 sample, ten per leg) with every topic recorded by
-:class:`~mute_console.sim.recording.McapRecorder`. To keep the files small the
+:class:`~mute_console.io.mcap_writer.McapRecorder`. To keep the files small the
 bulky visual topics (whale markers, per-band received levels) are kept once
 per leg; everything the SEL depends on is kept at every step, so
 ``mute replay`` recomputes the logged SEL exactly.
@@ -44,10 +44,10 @@ def record_case(
     """Plan ``case`` and record its baseline and optimised voyages; one index entry per file."""
     from mute_console.acoustics.tl_field import field_by_name
     from mute_console.data.environment import load_environment
+    from mute_console.io.mcap_writer import McapRecorder
     from mute_console.paths import SCENARIOS_DIR
     from mute_console.planning.plan import plan_scenario
     from mute_console.scenario import load_scenario
-    from mute_console.sim.recording import McapRecorder
     from mute_console.sim.runner import Simulation
     from mute_console.sim.state import TwinState
 

@@ -111,7 +111,7 @@ def test_a_read_only_output_folder_is_found_before_the_work(
 def test_a_full_disk_while_recording_is_one_line_and_a_labelled_partial(
     twin: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from mute_console.sim.recording import partial_path
+    from mute_console.io.mcap_writer import partial_path
 
     scenario, plan = twin
     with tmpfs(tmp_path / "mnt", "96k") as mnt:
@@ -156,8 +156,8 @@ def _wait_for(path: Path, proc: subprocess.Popen[str], timeout_s: float = 300) -
 
 def test_signals_during_simulate_record_and_plan_out(twin: tuple[Path, Path], tmp_path: Path) -> None:
     """Every run is started at once (they share the machine), then signalled at a random point."""
-    from mute_console.sim.recording import partial_path
-    from mute_console.sim.replay import load_recording
+    from mute_console.io.mcap_reader import load_recording
+    from mute_console.io.mcap_writer import partial_path
 
     scenario, plan = twin
     rng = random.Random(SEED)

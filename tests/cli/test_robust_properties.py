@@ -265,7 +265,7 @@ def test_ais_files_meet_the_contract(
 def small_recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
     import recording_case
 
-    from mute_console.sim.recording import McapRecorder
+    from mute_console.io.mcap_writer import McapRecorder
     from mute_console.sim.state import TwinState
 
     path = tmp_path_factory.mktemp("rec") / "small.mcap"

@@ -108,8 +108,8 @@ def test_2_inside_refuses_escaping_names(tmp_path: Path) -> None:
 def test_3_a_recording_stopped_by_ctrl_c_is_partial_and_says_so(tmp_path: Path) -> None:
     import recording_case
 
-    from mute_console.sim.recording import McapRecorder, partial_path
-    from mute_console.sim.replay import load_recording
+    from mute_console.io.mcap_reader import load_recording
+    from mute_console.io.mcap_writer import McapRecorder, partial_path
     from mute_console.sim.state import TwinState
 
     path = tmp_path / "run.mcap"
@@ -133,7 +133,7 @@ def test_3_a_recording_stopped_by_ctrl_c_is_partial_and_says_so(tmp_path: Path) 
 def test_3_a_run_that_did_not_finish_is_not_complete(tmp_path: Path, capsys) -> None:
     import recording_case
 
-    from mute_console.sim.recording import McapRecorder, partial_path
+    from mute_console.io.mcap_writer import McapRecorder, partial_path
     from mute_console.sim.state import TwinState
 
     path = tmp_path / "short.mcap"
@@ -293,7 +293,7 @@ def test_6_an_atomic_write_that_fails_keeps_the_old_file(tmp_path: Path) -> None
 def test_6_a_recording_that_cannot_be_written_stops_once(tmp_path: Path) -> None:
     import recording_case
 
-    from mute_console.sim.recording import McapRecorder, partial_path
+    from mute_console.io.mcap_writer import McapRecorder, partial_path
     from mute_console.sim.state import TwinState
 
     path = tmp_path / "full.mcap"
@@ -450,7 +450,7 @@ def _rewrite(src: Path, dst: Path, metadata: dict[str, dict[str, str]] | None = 
 def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
     import recording_case
 
-    from mute_console.sim.recording import McapRecorder
+    from mute_console.io.mcap_writer import McapRecorder
     from mute_console.sim.state import TwinState
 
     path = tmp_path_factory.mktemp("rec") / "small.mcap"
@@ -495,7 +495,7 @@ def test_9_nan_fixes_are_refused_by_replay_and_the_console_alike(
 ) -> None:
     import struct
 
-    from mute_console.sim.replay import load_recording
+    from mute_console.io.mcap_reader import load_recording
 
     def nan_fix(data: bytes) -> bytes:
         raw = bytearray(data)

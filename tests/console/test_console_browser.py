@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from mute_console.console.session import ConsoleSession
+from mute_console.io.mcap_reader import load_recording
 from mute_console.planning.plan import Plan
-from mute_console.sim.replay import load_recording
 
 pytestmark = pytest.mark.slow
 

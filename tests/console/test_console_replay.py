@@ -11,8 +11,8 @@ from mute_console.acoustics import metrics
 from mute_console.console.replay_source import RecordedVoyage
 from mute_console.console.session import ConsoleSession
 from mute_console.errors import MuteError
+from mute_console.io.mcap_reader import load_recording
 from mute_console.planning.plan import Plan
-from mute_console.sim.replay import load_recording
 
 
 @pytest.fixture()

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
+from mute_console.io.mcap_writer import cdr_encoder
 from mute_console.ros.convert import message_class, to_dict, to_message
 from mute_console.scenario import load_scenario
 from mute_console.sim import messages as m
-from mute_console.sim.recording import cdr_encoder
 from mute_console.sim.state import Constraints, Notice, ReplanStatus, ShipState, WhalesState
 
 pytestmark = pytest.mark.ros

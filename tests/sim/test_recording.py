@@ -16,9 +16,10 @@ import sim_twin_case as case
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from mute_console.io.mcap_reader import load_recording
+from mute_console.io.mcap_writer import McapRecorder, cdr_encoder, partial_path, ros2msg_schema
 from mute_console.sim import messages as m
-from mute_console.sim.recording import McapRecorder, cdr_encoder, partial_path, ros2msg_schema
-from mute_console.sim.replay import load_recording, replay_exposure
+from mute_console.sim.replay import replay_exposure
 from mute_console.sim.state import Constraints, Notice, ReplanStatus, ShipFix, TwinState, WhaleDetection
 
 
@@ -193,7 +194,7 @@ def test_recording_is_written_under_a_temporary_name_then_moved(tmp_path: Path) 
 
 _KILLED_RUN = """
 import os, pickle, signal
-from mute_console.sim.recording import McapRecorder
+from mute_console.io.mcap_writer import McapRecorder
 from mute_console.sim.state import TwinState
 scenario, steps = pickle.load(open({states!r}, "rb"))
 state = TwinState()
@@ -268,7 +269,8 @@ def test_message_helpers_are_consistent() -> None:
 
 def test_core_modules_do_not_import_rclpy() -> None:
     code = (
-        "import sys; import mute_console.sim.recording, mute_console.sim.replay, mute_console.sim.messages; "
+        "import sys; import mute_console.io.mcap_writer, mute_console.io.mcap_reader; "
+        "import mute_console.sim.replay, mute_console.sim.messages; "
         "import mute_console.cli.replay_cmd; print('rclpy' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -13,8 +13,9 @@ from mcap.reader import make_reader
 from mute_console.acoustics.tl_field import AnalyticField
 from mute_console.cli.main import main
 from mute_console.errors import MuteError
-from mute_console.sim.recording import McapRecorder
-from mute_console.sim.replay import Recording, load_recording, replay_exposure, sample_durations_s
+from mute_console.io.mcap_reader import load_recording
+from mute_console.io.mcap_writer import McapRecorder
+from mute_console.sim.replay import Recording, replay_exposure, sample_durations_s
 from mute_console.sim.runner import Simulation
 from mute_console.sim.state import TwinState
 

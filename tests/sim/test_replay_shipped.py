@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
+from mute_console.io.mcap_reader import load_recording
 from mute_console.paths import SCENARIOS_DIR
-from mute_console.sim.replay import load_recording, replay_exposure
+from mute_console.sim.replay import replay_exposure
 
 RECORDINGS = SCENARIOS_DIR / "recordings"
 CASES = ("C1M1", "C1M2", "C2M1", "C2M2")

@@ -137,7 +137,7 @@ def test_bad_scenario_and_options_exit_2(
 def test_simulate_records_what_it_logs(
     files: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from mute_console.sim.replay import load_recording
+    from mute_console.io.mcap_reader import load_recording
 
     scenario, plan = files
     out_file = tmp_path / "run.mcap"

@@ -3,7 +3,7 @@
 :class:`McapRecorder` subscribes to a :class:`~mute_console.sim.state.TwinState`
 and writes each change as the ROS 2 messages of :mod:`mute_console.sim.messages`,
 CDR-serialised in pure Python (no rclpy) by an encoder compiled from the
-schema (:mod:`mute_console.sim.cdr`, byte-identical to ``mcap-ros2-support``'s
+schema (:mod:`mute_console.io.cdr`, byte-identical to ``mcap-ros2-support``'s
 generic encoder, which the tests check it against), so Foxglove, ``ros2 bag``
 and any MCAP reader open the file. Schemas are the full
 ``.msg`` definitions of the installed ROS 2 Jazzy message packages with their
@@ -149,13 +149,13 @@ def ros2msg_schema(ros_type: str) -> str:
 def cdr_encoder(ros_type: str, fast: bool = True) -> Callable[[Any], bytes]:
     """A function turning a message dict of ``ros_type`` into ROS 2 CDR bytes (pure Python, no rclpy).
 
-    ``fast``: the encoder compiled from the schema by :mod:`mute_console.sim.cdr`
+    ``fast``: the encoder compiled from the schema by :mod:`mute_console.io.cdr`
     (byte-identical, 5-25x faster); else ``mcap-ros2-support``'s generic one.
     """
     from mcap_ros2._dynamic import serialize_dynamic
 
     if fast:
-        from mute_console.sim.cdr import compile_encoder
+        from mute_console.io.cdr import compile_encoder
 
         try:
             return compile_encoder(ros_type, ros2msg_schema(ros_type))

@@ -50,10 +50,10 @@ from typing import Any
 import numpy as np
 
 from mute_console.acoustics.tl_field import field_by_name
-from mute_console.console.plan_cache import PlanCache
 from mute_console.console.replan import plan_with_progress
 from mute_console.console.session import ConsoleSession
 from mute_console.data.environment import load_environment
+from mute_console.io.plan_cache import PlanCache
 from mute_console.paths import SCENARIOS_DIR
 from mute_console.scenario import load_scenario
 from mute_console.sim.playback import Playback

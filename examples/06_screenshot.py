@@ -16,9 +16,9 @@ import os
 from pathlib import Path
 
 from mute_console.acoustics.tl_field import field_by_name
-from mute_console.console.plan_cache import PlanCache
 from mute_console.console.replan import WhatIf, plan_with_progress, scenario_with
 from mute_console.console.session import ConsoleSession
+from mute_console.io.plan_cache import PlanCache
 from mute_console.scenario import load_scenario
 from scene.app import ConsoleApp
 

@@ -97,3 +97,10 @@ def test_file_sha256(tmp_path: Path) -> None:
     path.write_bytes(b"abc" * 1000)
     assert file_sha256(path) == hashlib.sha256(b"abc" * 1000).hexdigest()
 
+
+def test_the_plan_cache_fingerprints_the_planning_code_only() -> None:
+    from mute_console.io.plan_cache import CODE_DIR, planning_code_files
+
+    rel = {str(p.relative_to(CODE_DIR)) for p in planning_code_files()}
+    assert {"planning/plan.py", "acoustics/tl_field.py", "scenario.py", "provenance.py"} <= rel
+    assert not {r for r in rel if r.split("/")[0] in ("cli", "console", "io", "ros")}

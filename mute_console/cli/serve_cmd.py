@@ -113,9 +113,9 @@ def _serve(args: argparse.Namespace) -> int:
     if warning:
         print(f"warning: {warning}", file=sys.stderr)
 
-    from mute_console.console.plan_cache import PlanCache
     from mute_console.console.session import ConsoleSession
     from mute_console.data.environment import load_environment
+    from mute_console.io.plan_cache import PlanCache
     from mute_console.scenario import load_scenario
     from mute_console.scenario_checks import check_against_environment
 

@@ -114,7 +114,7 @@ class Replanner:
 
     ``on_plan(plan)`` runs in the planner thread before the plan is published
     (the console uses it to rebuild its playback). ``cache`` (a
-    :class:`~mute_console.console.plan_cache.PlanCache`) returns a plan
+    :class:`~mute_console.io.plan_cache.PlanCache`) returns a plan
     planned before for the same inputs at once.
     """
 

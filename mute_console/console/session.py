@@ -37,13 +37,13 @@ from numpy.typing import NDArray
 from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
 from mute_console.console.audit import AuditLog, Client, client_name
 from mute_console.console.history import PlanHistory
-from mute_console.console.plan_cache import PlanCache
 from mute_console.console.replan import Optimizer, Replanner, WhaleMotion, WhatIf, scenario_with
 from mute_console.console.replay_source import RecordedVoyage
 from mute_console.console.series import ResultSeries, Which, series_from_plan, series_from_recording
 from mute_console.console.what_if_input import FIELD_WORDS
 from mute_console.data.environment import Environment, load_environment
 from mute_console.errors import MuteError
+from mute_console.io.plan_cache import PlanCache
 from mute_console.planning.plan import Plan
 from mute_console.scenario import Scenario, load_scenario, parse_scenario
 from mute_console.sim.state import ReplanStatus, ShipState, TwinState, WhalesState

@@ -376,7 +376,7 @@ def cache_app(
 
     import yaml
 
-    from mute_console.console.plan_cache import PlanCache
+    from mute_console.io.plan_cache import PlanCache
     from scene.app import ConsoleApp
 
     tmp = tmp_path_factory.mktemp("cache_app")

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from mute_console.console.plan_cache import PlanCache
 from mute_console.console.replan import WhatIf, plan_with_progress, scenario_with
 from mute_console.console.session import ConsoleSession
 from mute_console.errors import MuteError
+from mute_console.io.plan_cache import PlanCache
 from mute_console.planning.plan import Plan
 from mute_console.sim.state import Notice, ReplanStatus
 

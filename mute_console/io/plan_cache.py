@@ -2,9 +2,11 @@
 
 A plan is stored (pickle, written atomically) under a key that hashes the
 scenario (every field), the TL field (name, bands and, for a table-backed
-field, the table file's size and time) and the planning code (size and time
-of every source file of the core). Changing any of them plans again. The
-files are our own derived data in :func:`mute_console.paths.cache_dir`.
+field, the table file's size and time) and the planning code (the syntax
+digest of every source file of the core outside ``cli``, ``console``, ``io``
+and ``ros``, :func:`mute_console.provenance.source_digests`). Changing any of
+them plans again; an edit of comments or docstrings does not. The files are
+our own derived data in :func:`mute_console.paths.cache_dir`.
 """
 
 from __future__ import annotations
@@ -12,14 +14,15 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
 import pickle
 from pathlib import Path
 from typing import Any
 
 from mute_console.acoustics.tl_field import TransmissionLossField
+from mute_console.outputs import atomic_path
 from mute_console.paths import PROJECT_ROOT, cache_dir
 from mute_console.planning.plan import Plan
+from mute_console.provenance import source_digests
 from mute_console.scenario import Scenario
 
 log = logging.getLogger(__name__)
@@ -27,14 +30,20 @@ log = logging.getLogger(__name__)
 CODE_DIR = PROJECT_ROOT / "mute_console"
 
 
-def _code_fingerprint() -> list[tuple[str, int, int]]:
-    out: list[tuple[str, int, int]] = []
-    for path in sorted(CODE_DIR.rglob("*.py")):
-        if path.relative_to(CODE_DIR).parts[0] in ("console", "cli", "ros"):
-            continue
-        st = path.stat()
-        out.append((str(path.relative_to(CODE_DIR)), st.st_size, st.st_mtime_ns))
-    return out
+NOT_PLANNING = frozenset({"cli", "console", "io", "ros"})
+"""Subpackages of the core whose code does not change a plan."""
+
+DIGESTS_FILE = "code_digests.json"
+"""The memo of :func:`~mute_console.provenance.source_digests`, kept in the cache folder."""
+
+
+def planning_code_files() -> list[Path]:
+    """The core's source files that can change a plan, sorted."""
+    return [
+        path
+        for path in sorted(CODE_DIR.rglob("*.py"))
+        if path.relative_to(CODE_DIR).parts[0] not in NOT_PLANNING
+    ]
 
 
 def _field_fingerprint(field: TransmissionLossField) -> dict[str, Any]:
@@ -52,7 +61,7 @@ class PlanCache:
 
     def __init__(self, folder: str | Path | None = None) -> None:
         self.folder = Path(folder) if folder is not None else cache_dir() / "console_plans"
-        self._code = _code_fingerprint()
+        self._code = source_digests(planning_code_files(), CODE_DIR, memo=self.folder / DIGESTS_FILE)
 
     def key(self, scenario: Scenario, field: TransmissionLossField) -> str:
         """Hex digest of the scenario, the field and the planning code."""
@@ -80,11 +89,9 @@ class PlanCache:
         return plan if isinstance(plan, Plan) else None
 
     def put(self, scenario: Scenario, field: TransmissionLossField, plan: Plan) -> Path:
-        """Store ``plan`` for these inputs (atomic rename); returns the file."""
+        """Store ``plan`` for these inputs (atomically); returns the file; a write error is a MuteError."""
         self.folder.mkdir(parents=True, exist_ok=True)
         path = self.path(scenario, field)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        with tmp.open("wb") as fh:
+        with atomic_path(path) as tmp, tmp.open("wb") as fh:
             pickle.dump(plan, fh, protocol=pickle.HIGHEST_PROTOCOL)
-        tmp.replace(path)
         return path

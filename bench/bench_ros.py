@@ -43,8 +43,8 @@ LATENCY_TOPICS = (
 
 
 def _plan(args: argparse.Namespace, scenario: Any, env: Any, field: Any) -> tuple[Any, float]:
+    from mute_console.io.plan_file import load_plan
     from mute_console.planning.plan import plan_scenario
-    from mute_console.sim.plan_file import load_plan
 
     t0 = time.perf_counter()
     if args.plan:

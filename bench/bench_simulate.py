@@ -135,7 +135,7 @@ def main() -> None:
     field = field_by_name(args.tl, scenario.environment.source_depth_m)
     t0 = time.perf_counter()
     if args.plan:
-        from mute_console.sim.plan_file import load_plan
+        from mute_console.io.plan_file import load_plan
 
         plan, _ = load_plan(args.plan, scenario, env, field)
     else:

@@ -1,6 +1,6 @@
 """A listening station's view of AIS traffic: modelled received levels over time, and each passage.
 
-For every vessel of an AIS file (:func:`~mute_console.planning.ais.read_ais_fleet`,
+For every vessel of an AIS file (read by :func:`~mute_console.io.ais.read_ais_fleet`,
 cleaned with :func:`~mute_console.planning.ais.clean_track`), :func:`hindcast`
 
 1. samples the cleaned track every ``step_s`` (s), interpolating position and

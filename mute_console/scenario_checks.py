@@ -7,11 +7,16 @@ placement), so ``mute scenario check`` says "valid" only to scenarios that run.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from mute_console.data.environment import Environment, load_environment
 from mute_console.errors import MuteError
 from mute_console.scenario import Scenario, ScenarioError
+
+if TYPE_CHECKING:
+    from mute_console.planning.ais import AisReader
 
 
 def format_position(lat: float, lon: float) -> str:
@@ -61,10 +66,13 @@ def environment_problems(scenario: Scenario, env: Environment) -> list[str]:
     return problems
 
 
-def check_runnable(scenario: Scenario, env: Environment | None = None) -> None:
+def check_runnable(
+    scenario: Scenario, env: Environment | None = None, read_ais: AisReader | None = None
+) -> None:
     """Every check ``mute run`` makes: the environment, then the baseline voyage and the whales.
 
-    Raises :class:`ScenarioError` with one entry per problem found.
+    ``read_ais`` reads the AIS file of a baseline of kind ``ais``. Raises
+    :class:`ScenarioError` with one entry per problem found.
     """
     from mute_console.planning.baseline import baseline_voyage
     from mute_console.planning.exposure import sample_voyage
@@ -74,7 +82,7 @@ def check_runnable(scenario: Scenario, env: Environment | None = None) -> None:
     check_against_environment(scenario, env)
     source = scenario.path.name if scenario.path else scenario.name
     try:
-        voyage = baseline_voyage(scenario, env)
+        voyage = baseline_voyage(scenario, env, read_ais)
         samples = sample_voyage(voyage, 1)
         whales_for_scenario(scenario, env, samples.times_s)
     except ScenarioError:

@@ -120,7 +120,7 @@ def _run(args: argparse.Namespace) -> int:
     from mute_console.acoustics.tl_field import field_by_name
     from mute_console.data.environment import load_environment
     from mute_console.hindcast import Station, check_station, hindcast
-    from mute_console.planning.ais import read_ais_fleet
+    from mute_console.io.ais import read_ais_fleet
     from mute_console.plots.hindcast import FIGURE_SUFFIXES, plot_hindcast
 
     lat, lon, depth = _station(args.station)

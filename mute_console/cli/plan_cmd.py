@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import json
-from pathlib import Path
 
 from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
 from mute_console.outputs import atomic_path, check_output_dir
@@ -28,6 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def _plan(args: argparse.Namespace) -> int:
+    from mute_console.io.ais import read_ais
+    from mute_console.io.plan_file import write_plan
     from mute_console.planning.plan import plan_scenario
     from mute_console.plots.voyage import plot_voyages
     from mute_console.scenario import load_scenario
@@ -36,10 +35,12 @@ def _plan(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
 
     field = tl_field_from_args(args, scenario.environment.source_depth_m)
-    plan = plan_scenario(scenario, field=field, optimizer=args.optimizer, progress=not args.no_progress)
+    plan = plan_scenario(
+        scenario, field=field, optimizer=args.optimizer, progress=not args.no_progress, read_ais=read_ais
+    )
     summary = plan.summary()
     if out is not None:
-        _write_plan(plan, out)
+        write_plan(plan, out)
         from mute_console.data.environment import load_environment
 
         figure = out / "plan.png"
@@ -67,33 +68,3 @@ def _plan(args: argparse.Namespace) -> int:
     )
     print(f"  delta J_s {plan.delta_j_s_db:+.2f} dB")
     return 0
-
-
-def _write_plan(plan: object, out: Path) -> None:
-    """plan.json (summary + per-leg data) and plan.csv (one row per leg), written atomically."""
-    from mute_console.data.geo import utm_to_latlon
-    from mute_console.planning.plan import Plan
-
-    assert isinstance(plan, Plan)
-    v = plan.optimal
-    lat, lon = utm_to_latlon(v.xy_m[:, 0], v.xy_m[:, 1])
-    legs = [
-        {
-            "leg": i,
-            "t_start_s": float(v.times_s[i]),
-            "t_end_s": float(v.times_s[i + 1]),
-            "lat_start": float(lat[i]),
-            "lon_start": float(lon[i]),
-            "lat_end": float(lat[i + 1]),
-            "lon_end": float(lon[i + 1]),
-            "speed_kn": float(v.speeds_kn[i]),
-        }
-        for i in range(v.n_legs)
-    ]
-    doc = {**plan.summary(), "legs": legs}
-    with atomic_path(out / "plan.json") as tmp:
-        tmp.write_text(json.dumps(doc, indent=2))
-    with atomic_path(out / "plan.csv") as tmp, tmp.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(legs[0]))
-        writer.writeheader()
-        writer.writerows(legs)

@@ -31,6 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 def _report(args: argparse.Namespace) -> int:
     from mute_console.errors import MuteError
+    from mute_console.io.ais import read_ais
     from mute_console.planning.plan import plan_scenario
     from mute_console.scenario import load_scenario
 
@@ -40,7 +41,8 @@ def _report(args: argparse.Namespace) -> int:
         path = SCENARIOS_DIR / f"{case}.yaml"
         if not path.is_file():
             raise MuteError(f"unknown case {case!r}: no {path}")
-        summary = plan_scenario(load_scenario(path), field=field, optimizer=args.optimizer).summary()
+        scenario = load_scenario(path)
+        summary = plan_scenario(scenario, field=field, optimizer=args.optimizer, read_ais=read_ais).summary()
         paper = PAPER_J_S_DB.get(case)
         rows.append(
             {

@@ -42,6 +42,7 @@ def _run(args: argparse.Namespace) -> int:
     from mute_console.data.environment import load_environment
     from mute_console.data.geo import utm_to_latlon
     from mute_console.errors import MuteError
+    from mute_console.io.ais import read_ais
     from mute_console.outputs import atomic_path, check_output_dir, inside, short
     from mute_console.planning.baseline import baseline_voyage
     from mute_console.planning.exposure import sample_voyage
@@ -67,7 +68,7 @@ def _run(args: argparse.Namespace) -> int:
     timings["environment_s"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    voyage = baseline_voyage(scenario, env)
+    voyage = baseline_voyage(scenario, env, read_ais)
     samples = sample_voyage(voyage, args.substeps)
     tracks = whales_for_scenario(scenario, env, samples.times_s)
     timings["voyage_and_whales_s"] = time.perf_counter() - t

@@ -30,9 +30,10 @@ def _check(args: argparse.Namespace) -> int:
     try:
         scenario = load_scenario(args.file)
         if not args.schema_only:
+            from mute_console.io.ais import read_ais
             from mute_console.scenario_checks import check_runnable
 
-            check_runnable(scenario)
+            check_runnable(scenario, read_ais=read_ais)
     except ScenarioError as exc:
         if args.json:
             print_json({"file": args.file, "valid": False, "problems": exc.problems})

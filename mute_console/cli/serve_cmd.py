@@ -135,7 +135,7 @@ def _serve(args: argparse.Namespace) -> int:
         assert scenario is not None
         session.open_scenario(scenario, plan=False)
         if args.plan is not None:
-            from mute_console.sim.plan_file import load_plan
+            from mute_console.io.plan_file import load_plan
 
             plan, _doc = load_plan(args.plan, scenario, env, field)
 

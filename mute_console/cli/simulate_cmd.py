@@ -84,12 +84,13 @@ def _simulate(args: argparse.Namespace) -> int:
 
     from mute_console.data.environment import load_environment
     from mute_console.errors import MuteError
+    from mute_console.io.ais import read_ais
+    from mute_console.io.plan_file import load_plan, planned_sel_db
     from mute_console.io.step_log import write_step_log
     from mute_console.planning.plan import plan_scenario
     from mute_console.scenario import load_scenario
     from mute_console.scenario_checks import check_against_environment
     from mute_console.sim.clock import check_real_time_factor
-    from mute_console.sim.plan_file import load_plan, planned_sel_db
     from mute_console.sim.runner import Simulation
     from mute_console.sim.state import Notice, TwinState
 
@@ -139,7 +140,9 @@ def _simulate(args: argparse.Namespace) -> int:
                     "SEL will not match"
                 )
     else:
-        plan = plan_scenario(scenario, env, field, args.optimizer, progress=not args.no_progress)
+        plan = plan_scenario(
+            scenario, env, field, args.optimizer, progress=not args.no_progress, read_ais=read_ais
+        )
         predicted = {f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)}
         plan_source = f"planned now ({plan.speed.method})"
     plan_s = time.perf_counter() - t0

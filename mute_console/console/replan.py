@@ -26,6 +26,7 @@ from typing import Any, Literal
 from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.data.environment import Environment
 from mute_console.errors import MuteError
+from mute_console.io.ais import read_ais
 from mute_console.planning.plan import Plan, PlanCancelled, ProgressFn, plan_scenario
 from mute_console.scenario import Scenario, parse_scenario
 from mute_console.sim.state import Constraints, ReplanStatus, TwinState
@@ -101,9 +102,12 @@ def plan_with_progress(
     ``progress(fraction, message)`` follows the stages (the GA every generation); raises
     :class:`ReplanCancelled` when ``cancelled()`` turns true, :class:`MuteError` when the request
     is infeasible. ``reuse``: the plan on screen; a what-if that changes only the ETA, the speed
-    bounds or the optimiser keeps its route and reuses what it can (see ``plan_scenario``).
+    bounds or the optimiser keeps its route and reuses what it can (see ``plan_scenario``). An AIS
+    baseline is read with :func:`mute_console.io.ais.read_ais`.
     """
-    return plan_scenario(scenario, env, field, on_progress=progress, cancelled=cancelled, reuse=reuse)
+    return plan_scenario(
+        scenario, env, field, on_progress=progress, cancelled=cancelled, reuse=reuse, read_ais=read_ais
+    )
 
 
 PlanFn = Callable[..., Plan]

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -33,6 +34,9 @@ from mute_console.errors import MuteError
 from mute_console.planning.echo_slowdown import SlowdownDecision, decide, zone_intervals_nm
 from mute_console.scenario import Scenario
 from mute_console.voyage import NM_M, Voyage
+
+if TYPE_CHECKING:
+    from mute_console.planning.ais import AisReader
 
 
 @dataclass(frozen=True)
@@ -199,16 +203,19 @@ def echo_slow_zones(
     )
 
 
-def baseline_voyage(scenario: Scenario, env: Environment) -> Voyage:
+def baseline_voyage(scenario: Scenario, env: Environment, read_ais: AisReader | None = None) -> Voyage:
     """The scenario's baseline voyage (synthetic along the lane centreline; AIS import: see ``ais``).
 
     A synthetic baseline sails the ECHO slowdown when ``baseline.echo_slowdown`` applies
     (:func:`~mute_console.planning.echo_slowdown.decide`); the label and ``notes`` say so either way.
+    ``read_ais`` reads the AIS file of a baseline of kind ``ais`` (``mute_console.io.ais.read_ais``).
     """
     if scenario.baseline.kind != "synthetic":
         from mute_console.planning.ais import ais_baseline_voyage
 
-        recorded = ais_baseline_voyage(scenario, env)
+        if read_ais is None:
+            raise MuteError("baseline kind 'ais' needs an AIS reader (read_ais) to read baseline.ais_file")
+        recorded = ais_baseline_voyage(scenario, env, read_ais)
         decision = decide(scenario.baseline.echo_slowdown, scenario.ship.je_class, None, synthetic=False)
         return _with_notes(recorded, recorded.label, {"echo_slowdown": decision.reason})
     track = scenario_track_xy(scenario, env)

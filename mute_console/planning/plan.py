@@ -18,6 +18,7 @@ import numpy as np
 
 from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
 from mute_console.data.environment import Environment, load_environment
+from mute_console.planning.ais import AisReader
 from mute_console.planning.baseline import baseline_voyage
 from mute_console.planning.exposure import Exposure, VoyageSamples, sample_voyage, voyage_exposure
 from mute_console.planning.route import RoutePlan, route_for_scenario
@@ -159,6 +160,7 @@ def plan_scenario(
     on_progress: ProgressFn | None = None,
     cancelled: Callable[[], bool] | None = None,
     reuse: Plan | None = None,
+    read_ais: AisReader | None = None,
 ) -> Plan:
     """Plan ``scenario``: route with BIT* (or the locked baseline track), speeds with GA or DP.
 
@@ -175,6 +177,8 @@ def plan_scenario(
     tables are sliced from the last speed problem of this process when their content hash
     (route, whales, sample times, field, ship) matches and its windows cover the new bounds'.
     Otherwise ``reuse`` is ignored.
+
+    ``read_ais`` reads the AIS file of a baseline of kind ``ais`` (``mute_console.io.ais.read_ais``).
     """
 
     def report(fraction: float, message: str) -> None:
@@ -192,7 +196,7 @@ def plan_scenario(
     check_against_environment(scenario, env)
     field = field or field_by_name("auto", scenario.environment.source_depth_m)
     what_if = reuse is not None and speeds_only_change(reuse.scenario, scenario)
-    baseline = baseline_voyage(scenario, env)
+    baseline = baseline_voyage(scenario, env, read_ais)
     samples = sample_voyage(baseline, SUBSTEPS)
     if (
         what_if

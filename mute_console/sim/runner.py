@@ -36,6 +36,7 @@ from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
 from mute_console.data.environment import Environment, load_environment
 from mute_console.data.geo import utm_to_latlon
 from mute_console.errors import MuteError
+from mute_console.planning.ais import AisReader
 from mute_console.planning.plan import SUBSTEPS, Plan, plan_scenario
 from mute_console.planning.speed.problem import DEFAULT_GRID_STEP_M
 from mute_console.scenario import Scenario
@@ -58,7 +59,7 @@ class Simulation:
     as fast as possible. ``replan_interval_s`` (s of simulated time) adds
     periodic replans; ``grid_step_m`` (m) is the replans' exposure-table
     spacing. ``clock`` replaces the :class:`SimClock` (tests inject a fake
-    wall clock and sleep).
+    wall clock and sleep). ``read_ais`` reads an AIS baseline's file when the twin plans.
     """
 
     def __init__(
@@ -76,6 +77,7 @@ class Simulation:
         grid_step_m: float = DEFAULT_GRID_STEP_M,
         fix_timeout_s: float = FIX_TIMEOUT_S,
         clock: SimClock | None = None,
+        read_ais: AisReader | None = None,
     ) -> None:
         if step_s is not None and not (math.isfinite(step_s) and step_s > 0):
             raise MuteError(f"step_s must be a finite number of seconds > 0, got {step_s!r}")
@@ -86,7 +88,7 @@ class Simulation:
         if state.scenario is not scenario:
             state.set_scenario(scenario)
         if plan is None:
-            plan = plan_scenario(scenario, self.env, self.field, optimizer)
+            plan = plan_scenario(scenario, self.env, self.field, optimizer, read_ais=read_ais)
         self.clock = clock or SimClock(real_time_factor)
         if clock is not None and real_time_factor is not None:
             self.clock.real_time_factor = real_time_factor

@@ -31,12 +31,12 @@ def twin(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     """The small real twin case (30 NM out of Vancouver) as a scenario file and its plan.json."""
     import sim_twin_case as case
 
-    from mute_console.cli.plan_cmd import _write_plan
+    from mute_console.io.plan_file import write_plan
 
     folder = tmp_path_factory.mktemp("twin")
     scenario = folder / "T30.yaml"
     scenario.write_text(yaml.safe_dump(case.scenario_doc()))
-    _write_plan(case.plan(), folder)
+    write_plan(case.plan(), folder)
     return scenario, folder / "plan.json"
 
 

@@ -582,11 +582,11 @@ def test_12_a_plan_with_impossible_legs_is_refused(
 ) -> None:
     import sim_twin_case as case
 
-    from mute_console.cli.plan_cmd import _write_plan
+    from mute_console.io.plan_file import write_plan
 
     scenario = tmp_path / "T30.yaml"
     scenario.write_text(yaml.safe_dump(case.scenario_doc()))
-    _write_plan(case.plan(), tmp_path)
+    write_plan(case.plan(), tmp_path)
     doc = json.loads((tmp_path / "plan.json").read_text())
     fast = copy.deepcopy(doc)
     fast["legs"][3]["speed_kn"] = 99.0
@@ -608,7 +608,7 @@ def test_12_a_plan_with_impossible_legs_is_refused(
 def test_12_a_two_fix_ais_track_across_land_is_refused(tmp_path: Path) -> None:
     import sim_twin_case as case
 
-    from mute_console.planning.ais import load_ais_baseline
+    from mute_console.io.ais import load_ais_baseline
 
     csv = tmp_path / "two.csv"
     csv.write_text(

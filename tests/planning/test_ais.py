@@ -14,16 +14,9 @@ import yaml
 from mute_console.data.environment import Environment, load_environment
 from mute_console.data.geo import KNOT_M_S, lonlat_to_utm
 from mute_console.errors import MuteError
+from mute_console.io.ais import load_ais_baseline, parse_time, read_ais
 from mute_console.paths import SCENARIOS_DIR
-from mute_console.planning.ais import (
-    AisFixes,
-    clean_track,
-    find_gaps,
-    load_ais_baseline,
-    parse_time,
-    read_ais,
-    resample_track,
-)
+from mute_console.planning.ais import AisFixes, clean_track, find_gaps, resample_track
 from mute_console.planning.baseline import baseline_voyage
 from mute_console.scenario import load_scenario, parse_scenario
 
@@ -373,7 +366,7 @@ def test_missing_file_is_named(tmp_path: Path) -> None:
 def test_ais_scenario_baseline(env: Environment) -> None:
     scenario = load_scenario(SCENARIOS_DIR / "C1M1-ais-sample.yaml")
     assert scenario.baseline.kind == "ais" and scenario.baseline.tdt_nm is None
-    v = baseline_voyage(scenario, env)
+    v = baseline_voyage(scenario, env, read_ais)
     assert (v.label, v.synthetic, v.n_legs) == ("baseline (AIS)", False, scenario.voyage.n_legs)
     assert v.eta_h == pytest.approx(scenario.voyage.eta_h)
     assert 23.0 < v.tdt_nm < 25.0
@@ -384,6 +377,12 @@ def test_ais_scenario_baseline(env: Environment) -> None:
     c1m1 = load_scenario(SCENARIOS_DIR / "C1M1.yaml")
     assert scenario.ship == c1m1.ship and scenario.whales == c1m1.whales
     assert "174 kept of 180" in v.notes["fixes"]
+
+
+def test_an_ais_baseline_needs_a_reader(env: Environment) -> None:
+    scenario = load_scenario(SCENARIOS_DIR / "C1M1-ais-sample.yaml")
+    with pytest.raises(MuteError, match=r"baseline kind 'ais' needs an AIS reader"):
+        baseline_voyage(scenario, env)
 
 
 def test_scenario_check_cli_accepts_the_ais_scenario(capsys: pytest.CaptureFixture[str]) -> None:
@@ -407,7 +406,7 @@ def test_ais_scenario_mismatch_is_reported(env: Environment, change: dict, messa
         data[section].update(values)
     scenario = parse_scenario(data, source="t.yaml", path=SCENARIOS_DIR / "t.yaml")
     with pytest.raises(MuteError, match=message):
-        baseline_voyage(scenario, env)
+        baseline_voyage(scenario, env, read_ais)
 
 
 def test_sample_covers_the_designed_distance() -> None:

@@ -11,6 +11,7 @@ import yaml
 
 from mute_console.data.environment import Environment, load_environment
 from mute_console.errors import MuteError
+from mute_console.io.ais import read_ais
 from mute_console.paths import SCENARIOS_DIR
 from mute_console.planning.baseline import ECHO_LABEL, SYNTHETIC_LABEL, baseline_voyage, scenario_track_xy
 from mute_console.planning.echo_slowdown import (
@@ -174,5 +175,5 @@ def test_an_eta_the_slowdown_cannot_keep_names_the_slowdown(env: Environment) ->
 
 
 def test_ais_baselines_say_the_slowdown_is_not_applied(env: Environment) -> None:
-    v = baseline_voyage(load_scenario(SCENARIOS_DIR / "C1M1-ais-sample.yaml"), env)
+    v = baseline_voyage(load_scenario(SCENARIOS_DIR / "C1M1-ais-sample.yaml"), env, read_ais)
     assert "AIS baseline is the voyage the ship sailed" in v.notes["echo_slowdown"]

@@ -11,7 +11,7 @@ import sim_twin_case as case
 import yaml
 
 from mute_console.cli.main import main
-from mute_console.cli.plan_cmd import _write_plan
+from mute_console.io.plan_file import write_plan
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +20,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     folder = tmp_path_factory.mktemp("twin")
     scenario = folder / "T30.yaml"
     scenario.write_text(yaml.safe_dump(case.scenario_doc()))
-    _write_plan(case.plan(), folder)
+    write_plan(case.plan(), folder)
     return scenario, folder / "plan.json"
 
 

@@ -1,4 +1,4 @@
-"""Every file format the project reads or writes (``docs/io.md``).
+"""File formats: plan files, the plan cache, twin recordings, the step log, AIS files (``docs/io.md``).
 
 Domain packages (acoustics, data, whales, planning, sim, plots) never import
 this package; the CLI, the console and the ROS nodes combine its readers and

@@ -45,7 +45,8 @@ def test_a_written_plan_reads_back(written: Path) -> None:
     np.testing.assert_allclose(back.optimal_exposure.sel_db, plan.optimal_exposure.sel_db, atol=1e-6)
     assert back.speed.method == plan.speed.method and back.route.planner == plan.route.planner
     assert back.speed.info == {"source": str(written / "plan.json")}
-    assert plan_legs(back.optimal) == pytest.approx(doc["legs"])
+    for again, leg in zip(plan_legs(back.optimal), doc["legs"], strict=True):
+        assert again == pytest.approx(leg, rel=1e-9, abs=1e-9)
 
 
 def test_an_older_plan_without_optional_summary_fields_loads(written: Path, tmp_path: Path) -> None:

@@ -113,9 +113,9 @@ def _serve(args: argparse.Namespace) -> int:
     if warning:
         print(f"warning: {warning}", file=sys.stderr)
 
-    from mute_console.console.plan_cache import PlanCache
     from mute_console.console.session import ConsoleSession
     from mute_console.data.environment import load_environment
+    from mute_console.io.plan_cache import PlanCache
     from mute_console.scenario import load_scenario
     from mute_console.scenario_checks import check_against_environment
 
@@ -135,7 +135,7 @@ def _serve(args: argparse.Namespace) -> int:
         assert scenario is not None
         session.open_scenario(scenario, plan=False)
         if args.plan is not None:
-            from mute_console.sim.plan_file import load_plan
+            from mute_console.io.plan_file import load_plan
 
             plan, _doc = load_plan(args.plan, scenario, env, field)
 

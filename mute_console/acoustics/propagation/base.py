@@ -29,7 +29,6 @@ all bands) subclasses :class:`MultiBandPropagationModel`;
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, Protocol
 
@@ -40,6 +39,7 @@ from mute_console.acoustics.absorption import AbsorptionFormula, band_absorption
 from mute_console.acoustics.bands import STANDARD_BANDS, BandSet
 from mute_console.data.seabed import DEFAULT_SEABED, Seabed
 from mute_console.errors import MuteError
+from mute_console.registry import Registry
 
 Interference = Literal["coherent", "incoherent", "semicoherent", "image"]
 """How a model combines multipath arrivals.
@@ -297,7 +297,8 @@ class TLFunction(Protocol):
     ) -> NDArray[np.float64]: ...
 
 
-_REGISTRY: dict[str, Callable[..., PropagationModel]] = {}
+MODELS: Registry[PropagationModel] = Registry("propagation model")
+"""The propagation models by name; each is its class, so :func:`get_model` builds a new instance."""
 
 
 def register_model[M: type[PropagationModel]](cls: M) -> M:
@@ -305,9 +306,7 @@ def register_model[M: type[PropagationModel]](cls: M) -> M:
     name = getattr(cls, "name", None)
     if not isinstance(name, str) or not name:
         raise TypeError(f"{cls.__name__} needs a class attribute `name`")
-    if name in _REGISTRY and _REGISTRY[name] is not cls:
-        raise ValueError(f"a propagation model named {name!r} is already registered")
-    _REGISTRY[name] = cls
+    MODELS.register(name, cls)
     return cls
 
 
@@ -343,25 +342,20 @@ def register_function_model(name: str, function: TLFunction) -> None:
 
     _FunctionModel.name = name
     _FunctionModel.__name__ = _FunctionModel.__qualname__ = f"FunctionModel_{name}"
-    if name in _REGISTRY:
-        raise ValueError(f"a propagation model named {name!r} is already registered")
-    _REGISTRY[name] = _FunctionModel
+    MODELS.register(name, _FunctionModel)
 
 
 def available_models() -> tuple[str, ...]:
-    """Names of the registered models."""
-    return tuple(sorted(_REGISTRY))
+    """Names of the registered models, sorted."""
+    return tuple(sorted(MODELS.names()))
 
 
 def get_model(name: str, **options: Any) -> PropagationModel:
-    """A new instance of the model registered as ``name``, built with ``options``."""
-    try:
-        factory = _REGISTRY[name]
-    except KeyError:
-        raise MuteError(
-            f"unknown propagation model {name!r}; available: {', '.join(available_models())}"
-        ) from None
-    return factory(**options)
+    """A new instance of the model registered as ``name``, built with ``options``.
+
+    An unknown name is an :class:`~mute_console.registry.UnknownNameError` listing the known ones.
+    """
+    return MODELS.get(name, **options)
 
 
 def check_band_edges(band_edges_hz: ArrayLike, frequencies_hz: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from mute_console.acoustics.absorption import band_absorption_loss_db
 from mute_console.acoustics.bands import STANDARD_BANDS, BandSet
 from mute_console.paths import data_dir
+from mute_console.registry import Registry
 
 
 @runtime_checkable
@@ -38,29 +39,6 @@ class TransmissionLossField(Protocol):
         ``source_xy`` and ``receiver_xy`` have a trailing axis of 2 (x, y).
         """
         ...
-
-
-def broadcast_pairs(
-    source_xy: ArrayLike, receiver_xy: ArrayLike, receiver_depth_m: ArrayLike
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], tuple[int, ...]]:
-    """Flatten broadcast (ship, receiver, depth) pairs: ``(src (n, 2), rcv (n, 2), z (n,), shape)``.
-
-    ``shape`` is the common pair shape, for reshaping results to ``(*shape, n_band)``.
-    """
-    from mute_console.errors import MuteError
-
-    src = np.asarray(source_xy, dtype=float)
-    rcv = np.asarray(receiver_xy, dtype=float)
-    z = np.asarray(receiver_depth_m, dtype=float)
-    if src.shape[-1:] != (2,) or rcv.shape[-1:] != (2,):
-        raise MuteError("source_xy and receiver_xy need a trailing axis of 2 (x, y)")
-    shape = np.broadcast_shapes(src.shape[:-1], rcv.shape[:-1], z.shape)
-    return (
-        np.broadcast_to(src, (*shape, 2)).reshape(-1, 2),
-        np.broadcast_to(rcv, (*shape, 2)).reshape(-1, 2),
-        np.broadcast_to(z, shape).reshape(-1),
-        shape,
-    )
 
 
 def received_power(
@@ -146,43 +124,66 @@ class AnalyticField:
         return spreading[..., None] + absorption
 
 
-FIELD_CHOICES: tuple[str, ...] = ("auto", "bellhop", "analytic")
-"""``auto``: the Bellhop table's surrogate if ``assets/tl_table.nc`` exists, else the analytic floor."""
-
-
-FIELD_NAME_ALIASES: dict[str, str] = {"bellhop-gridded": "bellhop"}
-"""A field's own ``name`` (as outputs and recordings say it) -> its choice in :data:`FIELD_CHOICES`."""
-
-
-def field_by_name(
-    name: str = "auto", source_depth_m: float = 6.0, table_path: str | Path | None = None
+def _analytic_field(
+    source_depth_m: float = 6.0, table_path: str | Path | None = None
 ) -> TransmissionLossField:
-    """The TL field to plan with.
+    """:class:`AnalyticField` at ``source_depth_m`` (m); ``table_path`` is not used."""
+    return AnalyticField(source_depth_m=source_depth_m)
 
-    ``bellhop``: :class:`~mute_console.acoustics.tl_table.surrogate.GriddedSurrogate` over the
-    shipped table (a missing or stale table is a one-line error). ``analytic``: :class:`AnalyticField`.
-    ``auto``: ``bellhop`` when the table file exists, else ``analytic``. A field's own name
-    (``bellhop-gridded``, as recordings name it) is accepted too. ``table_path``
-    replaces the shipped ``assets/tl_table.nc``.
-    """
-    from mute_console.errors import MuteError
 
-    name = FIELD_NAME_ALIASES.get(name, name)
-    if name not in FIELD_CHOICES:
-        raise MuteError(f"unknown TL field {name!r}; choose one of {', '.join(FIELD_CHOICES)}")
-    if name == "analytic":
-        return AnalyticField(source_depth_m=source_depth_m)
+def _table_path(table_path: str | Path | None) -> Path:
     from mute_console.acoustics.tl_table.store import DEFAULT_TABLE_PATH
 
-    path = Path(table_path) if table_path is not None else DEFAULT_TABLE_PATH
-    if name == "auto" and not path.is_file():
-        return AnalyticField(source_depth_m=source_depth_m)
+    return Path(table_path) if table_path is not None else DEFAULT_TABLE_PATH
+
+
+def _bellhop_field(
+    source_depth_m: float = 6.0, table_path: str | Path | None = None
+) -> TransmissionLossField:
+    """The surrogate over the table at ``table_path`` (default the shipped one), decoded once per process.
+
+    The table fixes the source depth; ``source_depth_m`` is not used. A missing or
+    stale table is a one-line error.
+    """
+    path = _table_path(table_path)
     if not path.is_file():
         from mute_console.acoustics.tl_table.surrogate import surrogate_from_file
 
         return surrogate_from_file(path)  # the loader's one-line "not found" error
     stat = path.stat()
     return _table_surrogate(str(path.resolve()), stat.st_mtime_ns, stat.st_size, str(data_dir()))
+
+
+def _auto_field(source_depth_m: float = 6.0, table_path: str | Path | None = None) -> TransmissionLossField:
+    """``bellhop`` when the table file exists, else ``analytic``."""
+    if _table_path(table_path).is_file():
+        return _bellhop_field(source_depth_m, table_path)
+    return _analytic_field(source_depth_m)
+
+
+FIELDS: Registry[TransmissionLossField] = Registry("TL field")
+"""The TL fields to plan with, by name. Each call builds the field, except that the
+table surrogate (large and read-only) is decoded once per table file and shared."""
+FIELDS.register("auto", _auto_field)
+FIELDS.register("bellhop", _bellhop_field, aliases=("bellhop-gridded",))
+FIELDS.register("analytic", _analytic_field)
+
+FIELD_CHOICES: tuple[str, ...] = FIELDS.names()
+"""``auto``: the Bellhop table's surrogate if ``assets/tl_table.nc`` exists, else the analytic floor."""
+
+
+def field_by_name(
+    name: str = "auto", source_depth_m: float = 6.0, table_path: str | Path | None = None
+) -> TransmissionLossField:
+    """The TL field to plan with: ``FIELDS.get(name, source_depth_m=..., table_path=...)``.
+
+    ``bellhop``: :class:`~mute_console.acoustics.tl_table.surrogate.GriddedSurrogate` over the
+    shipped table (a missing or stale table is a one-line error). ``analytic``: :class:`AnalyticField`
+    at ``source_depth_m`` (m). ``auto``: ``bellhop`` when the table file exists, else ``analytic``.
+    A field's own name (``bellhop-gridded``, as recordings name it) is accepted too.
+    ``table_path`` replaces the shipped ``assets/tl_table.nc``.
+    """
+    return FIELDS.get(name, source_depth_m=source_depth_m, table_path=table_path)
 
 
 @lru_cache(maxsize=2)

@@ -66,7 +66,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
 from mute_console.acoustics.bands import BandSet
-from mute_console.acoustics.tl_field import broadcast_pairs
+from mute_console.acoustics.pairs import broadcast_pairs
 from mute_console.acoustics.tl_table.store import TLTable
 from mute_console.acoustics.tl_table.surrogate import DEFAULT_CAP_DB
 from mute_console.data.geo import utm_to_latlon

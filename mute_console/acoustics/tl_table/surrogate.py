@@ -70,7 +70,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from mute_console.acoustics.bands import BandSet
-from mute_console.acoustics.tl_field import broadcast_pairs
+from mute_console.acoustics.pairs import broadcast_pairs
 from mute_console.acoustics.tl_table.store import StaleAction, TLTable, load_tl_table
 from mute_console.acoustics.tl_table.surrogate_kernel import pair_power, pair_tl
 from mute_console.errors import MuteError

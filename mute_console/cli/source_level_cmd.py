@@ -202,7 +202,7 @@ def _run(args: argparse.Namespace) -> int:
         names = list(MODELS) if args.compare else [get_model(args.model).name]
     except MuteError as exc:
         raise _flagged("--model", exc) from None
-    spectra = {name: MODELS[name].spectrum(ship, bands) for name in names}
+    spectra = {name: get_model(name).spectrum(ship, bands) for name in names}
     figure = None
     if args.out:
         with atomic_path(out) as tmp:
@@ -220,7 +220,7 @@ def _result_json(
 ) -> dict[str, Any]:
     if not compare:
         ((name, spec),) = spectra.items()
-        model = MODELS[name]
+        model = get_model(name)
         return {
             "model": name,
             "model_title": model.title,
@@ -237,8 +237,8 @@ def _result_json(
         "band_centre_hz": first.bands.centre_hz.tolist(),
         "models": {
             name: {
-                "model_title": MODELS[name].title,
-                "reference": MODELS[name].reference,
+                "model_title": get_model(name).title,
+                "reference": get_model(name).reference,
                 "band_level_db": spec.band_level_db.tolist(),
                 "density_db": spec.density_db.tolist(),
                 "broadband_db": spec.broadband_db,
@@ -261,7 +261,7 @@ def _print_text(
     )
     names = list(spectra)
     first = spectra[names[0]]
-    header = "  band_hz " + "".join(f"{MODELS[n].title:>18}" for n in names)
+    header = "  band_hz " + "".join(f"{get_model(n).title:>18}" for n in names)
     print("decidecade band levels, dB re 1 uPa m")
     print(header)
     for i, f in enumerate(first.bands.nominal_hz):
@@ -270,7 +270,7 @@ def _print_text(
     for n in names:
         if spectra[n].assumed_inputs:
             assumed = ", ".join(f"{k}={v}" for k, v in spectra[n].assumed_inputs.items())
-            print(f"{MODELS[n].title}: assumed {assumed}")
+            print(f"{get_model(n).title}: assumed {assumed}")
     if figure:
         print(f"figure: {figure}")
 
@@ -284,7 +284,7 @@ def _draw(spectra: dict[str, SourceSpectrum], ship: Ship, out: Path) -> Path:
     ax = fig.add_subplot()
     markers = {"jomopans-echo": "o", "ross": "s", "wittekind": "^", "randi": "D"}
     for name, spec in spectra.items():
-        model = MODELS[name]
+        model = get_model(name)
         ax.semilogx(
             spec.bands.nominal_hz,
             spec.band_level_db,

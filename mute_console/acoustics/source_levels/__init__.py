@@ -11,12 +11,19 @@ levels and the broadband level in dB re 1 uPa m.
 >>> round(get_model("jomopans-echo").spectrum(ship).broadband_db, 2)
 191.97
 
-For the optimiser, :mod:`.jomopans_echo` works on arrays of speeds directly:
-``speed_independent_band_levels_db(cls, length_m, bands) + speed_term_db(cls, v)[..., None]``.
+:data:`MODELS` is a :class:`~mute_console.registry.Registry`: :func:`get_model`
+builds a new (stateless) model object per call. The speed-separable models
+(JOMOPANS-ECHO, Ross; :mod:`.separable`) also give a ship's band levels at any
+array of speeds, which is what planning, the simulator and the maps use:
+
+>>> levels = ship_source_levels("other", 684.97 * M_PER_FT)
+>>> round(float(levels.broadband_db(12.7)), 2)
+191.97
 """
 
 from __future__ import annotations
 
+from mute_console.acoustics.bands import STANDARD_BANDS, BandSet
 from mute_console.acoustics.source_levels import jomopans_echo
 from mute_console.acoustics.source_levels.ais_classes import (
     CONTAINER_MIN_SPEED_KN,
@@ -25,33 +32,59 @@ from mute_console.acoustics.source_levels.ais_classes import (
     je_class_for_ais_type,
 )
 from mute_console.acoustics.source_levels.base import SourceLevelModel, SourceSpectrum
-from mute_console.acoustics.source_levels.jomopans_echo import (
-    JE_CLASS_NAMES,
-    JE_CLASSES,
-    JEClass,
-    JomopansEchoModel,
-    je_class,
-)
+from mute_console.acoustics.source_levels.classes import JE_CLASS_NAMES, JE_CLASSES, JEClass, je_class
+from mute_console.acoustics.source_levels.jomopans_echo import JomopansEchoModel
 from mute_console.acoustics.source_levels.randi import RandiModel
 from mute_console.acoustics.source_levels.ross import RossModel
+from mute_console.acoustics.source_levels.separable import ShipSourceLevels, SpeedSeparableModel
 from mute_console.acoustics.source_levels.ship import COMPARISON_DEFAULTS, M_PER_FT, Ship
 from mute_console.acoustics.source_levels.wittekind import WittekindModel
 from mute_console.errors import MuteError
+from mute_console.registry import Registry
 
-MODELS: dict[str, SourceLevelModel] = {
-    m.name: m for m in (JomopansEchoModel(), RossModel(), WittekindModel(), RandiModel())
-}
-"""Registry of the source-level models by name; JOMOPANS-ECHO first."""
+
+def _model_key(name: str) -> str:
+    return name.strip().lower().replace("_", "-")
+
+
+MODELS: Registry[SourceLevelModel] = Registry("source-level model", normalise=_model_key)
+"""The source-level models by name (case-insensitive, '_' = '-'); JOMOPANS-ECHO first."""
+for _model in (JomopansEchoModel, RossModel, WittekindModel, RandiModel):
+    MODELS.register(_model.name, _model)
 DEFAULT_MODEL = JomopansEchoModel.name
+
+_ANY_SPEED_KN = 1.0
+"""The speed a :class:`Ship` is built with where only its speed-independent levels are read (kn)."""
 
 
 def get_model(name: str) -> SourceLevelModel:
-    """The model registered as ``name`` (case-insensitive, '_' = '-'); MuteError if unknown."""
-    key = str(name).strip().lower().replace("_", "-")
-    try:
-        return MODELS[key]
-    except KeyError:
-        raise MuteError(f"unknown source-level model {name!r}; choose one of {', '.join(MODELS)}") from None
+    """A new model object of the model registered as ``name``; a one-line MuteError if unknown."""
+    return MODELS.get(name)
+
+
+def separable_models() -> tuple[str, ...]:
+    """Names of the speed-separable models (the ones planning can use)."""
+    return tuple(n for n in MODELS.names() if isinstance(MODELS.get(n), SpeedSeparableModel))
+
+
+def ship_source_levels(
+    ship_class: str, length_m: float, bands: BandSet = STANDARD_BANDS, model: str = DEFAULT_MODEL
+) -> ShipSourceLevels:
+    """Band source levels at any speed of a ship of ``ship_class`` and ``length_m`` (m), by ``model``.
+
+    ``model`` must be speed-separable (:func:`separable_models`); another model, an
+    unknown model or class, or a bad length is a one-line :class:`MuteError`.
+    Inputs the model needs beyond class and length take their
+    :data:`COMPARISON_DEFAULTS` (reported as ``assumed_inputs``).
+    """
+    chosen = get_model(model)
+    if not isinstance(chosen, SpeedSeparableModel):
+        raise MuteError(
+            f"source-level model {chosen.name!r} has no speed-separable form; "
+            f"planning and the maps need one of {', '.join(separable_models())}"
+        )
+    ship = Ship.validated(ship_class=ship_class, length_m=length_m, speed_kn=_ANY_SPEED_KN)
+    return chosen.source_levels(ship, bands)
 
 
 __all__ = [
@@ -68,12 +101,16 @@ __all__ = [
     "RandiModel",
     "RossModel",
     "Ship",
+    "ShipSourceLevels",
     "SourceLevelModel",
     "SourceSpectrum",
+    "SpeedSeparableModel",
     "WittekindModel",
     "ais_type_table",
     "get_model",
     "je_class",
     "je_class_for_ais_type",
     "jomopans_echo",
+    "separable_models",
+    "ship_source_levels",
 ]

@@ -33,105 +33,26 @@ gives spectra of shape ``S + (n_frequencies,)``. The optimiser can precompute
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mute_console.acoustics.bands import STANDARD_BANDS, BandSet, power_sum_db
-from mute_console.acoustics.source_levels.base import SourceLevelModel, as_frequency
+from mute_console.acoustics.source_levels.base import as_frequency
+from mute_console.acoustics.source_levels.classes import je_class
+from mute_console.acoustics.source_levels.separable import SpeedSeparableModel
 from mute_console.acoustics.source_levels.ship import M_PER_FT, Ship
 from mute_console.errors import MuteError
 
 K_DB = 191.0
 """Source-level constant K of the main spectrum (dB)."""
-D_DEFAULT = 3.0
-"""Spectral shape parameter D of the main spectrum (-), all classes but cruise."""
-F1_HZ_KN = 480.0
-"""f1 = F1_HZ_KN / v_c (Hz, v_c in kn)."""
 K_LF_DB = 208.0
 """Source-level constant K of the cargo low-frequency spectrum (dB)."""
-F1_LF_HZ_KN = 600.0
-"""f1_LF = F1_LF_HZ_KN / v_c (Hz, v_c in kn)."""
 LF_LIMIT_HZ = 100.0
 """The cargo low-frequency spectrum applies strictly below this frequency (Hz)."""
 REFERENCE_LENGTH_FT = 300.0
 """Reference length l0 of the length term (ft)."""
-
-
-@dataclass(frozen=True)
-class JEClass:
-    """One JOMOPANS-ECHO ship class and its coefficients."""
-
-    name: str
-    """Class id used throughout MUTE (lower case)."""
-    title: str
-    reference_speed_kn: float
-    """Class reference speed v_c (kn)."""
-    d: float = D_DEFAULT
-    """D of the main spectrum (-)."""
-    d_lf: float | None = None
-    """D_LF of the low-frequency cargo spectrum (-); ``None`` for non-cargo classes."""
-
-    @property
-    def is_cargo(self) -> bool:
-        """True for the classes with the extra low-frequency spectrum below 100 Hz."""
-        return self.d_lf is not None
-
-    @property
-    def f1_hz(self) -> float:
-        """Corner frequency f1 = 480 / v_c of the main spectrum (Hz)."""
-        return F1_HZ_KN / self.reference_speed_kn
-
-    @property
-    def f1_lf_hz(self) -> float:
-        """Corner frequency f1_LF = 600 / v_c of the cargo low-frequency spectrum (Hz)."""
-        return F1_LF_HZ_KN / self.reference_speed_kn
-
-
-_CLASSES: tuple[JEClass, ...] = (
-    JEClass("fishing", "Fishing", 6.4),
-    JEClass("tug", "Tug", 3.7),
-    JEClass("naval", "Naval", 11.1),
-    JEClass("recreational", "Recreational", 10.6),
-    JEClass("government", "Government/research", 8.0),
-    JEClass("cruise", "Cruise", 17.1, d=4.0),
-    JEClass("passenger", "Passenger", 9.7),
-    JEClass("bulker", "Bulker", 13.9, d_lf=0.8),
-    JEClass("container", "Container ship", 18.0, d_lf=0.8),
-    JEClass("vehicle_carrier", "Vehicle carrier", 15.8, d_lf=1.0),
-    JEClass("tanker", "Tanker", 12.4, d_lf=1.0),
-    JEClass("other", "Other", 7.4),
-    JEClass("dredger", "Dredger", 9.5),
-)
-
-JE_CLASSES: dict[str, JEClass] = {c.name: c for c in _CLASSES}
-"""The 13 JE classes by id."""
-JE_CLASS_NAMES: tuple[str, ...] = tuple(JE_CLASSES)
-"""Valid class ids, in the order of the JE paper."""
-
-_ALIASES: dict[str, str] = {
-    "research": "government",
-    "government_research": "government",
-    "containership": "container",
-    "container_ship": "container",
-    "vehicle": "vehicle_carrier",
-    "vehicle_carrier_ship": "vehicle_carrier",
-    "car_carrier": "vehicle_carrier",
-    "bulk": "bulker",
-    "bulk_carrier": "bulker",
-}
-
-
-def je_class(name: str) -> JEClass:
-    """The JE class for ``name`` (case, '-', '/' and spaces ignored); MuteError if unknown."""
-    key = str(name).strip().lower().replace("-", "_").replace(" ", "_").replace("/", "_")
-    key = _ALIASES.get(key, key)
-    try:
-        return JE_CLASSES[key]
-    except KeyError:
-        raise MuteError(f"unknown ship class {name!r}; choose one of {', '.join(JE_CLASS_NAMES)}") from None
 
 
 def baseline_density_db(ship_class: str, frequency_hz: ArrayLike) -> NDArray[np.float64]:
@@ -202,14 +123,23 @@ def broadband_db(
     return power_sum_db(band_levels_db(ship_class, speed_kn, length_m, bands), axis=-1)
 
 
-class JomopansEchoModel(SourceLevelModel):
-    """JOMOPANS-ECHO: class, speed (kn) and length (m) only."""
+class JomopansEchoModel(SpeedSeparableModel):
+    """JOMOPANS-ECHO: class, speed (kn) and length (m) only; speed-separable with ``60 log10(v / v_c)``."""
 
     name: ClassVar[str] = "jomopans-echo"
     title: ClassVar[str] = "JOMOPANS-ECHO"
     reference: ClassVar[str] = "MacGillivray & de Jong (2021), J. Mar. Sci. Eng. 9:369"
     inputs: ClassVar[tuple[str, ...]] = ("ship_class", "speed_kn", "length_m")
+    speed_exponent: ClassVar[int] = 6
 
     def density_db(self, ship: Ship, frequency_hz: ArrayLike) -> NDArray[np.float64]:
         """JE spectral density level (dB re 1 uPa^2 m^2/Hz) of ``ship`` at ``frequency_hz`` (Hz)."""
         return density_db(ship.ship_class, ship.speed_kn, ship.length_m, frequency_hz)
+
+    def reference_speed_kn(self, ship: Ship) -> float:
+        """The class reference speed v_c (kn)."""
+        return je_class(ship.ship_class).reference_speed_kn
+
+    def reference_band_levels_db(self, ship: Ship, bands: BandSet = STANDARD_BANDS) -> NDArray[np.float64]:
+        """Band levels at v = v_c (dB re 1 uPa m): :func:`speed_independent_band_levels_db`."""
+        return speed_independent_band_levels_db(ship.ship_class, ship.length_m, bands)

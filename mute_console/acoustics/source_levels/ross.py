@@ -29,7 +29,9 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mute_console.acoustics.source_levels.base import SourceLevelModel, as_frequency
+from mute_console.acoustics.bands import STANDARD_BANDS, BandSet, band_level_from_density
+from mute_console.acoustics.source_levels.base import as_frequency
+from mute_console.acoustics.source_levels.separable import SpeedSeparableModel
 from mute_console.acoustics.source_levels.ship import Ship
 
 REFERENCE_SPEED_KN = 10.0
@@ -52,14 +54,24 @@ def density_db(speed_kn: ArrayLike, displacement_t: float, frequency_hz: ArrayLi
     return total[..., np.newaxis] + shape if np.ndim(frequency_hz) else total + shape
 
 
-class RossModel(SourceLevelModel):
-    """Ross (1976): speed (kn) and displacement (t)."""
+class RossModel(SpeedSeparableModel):
+    """Ross (1976): speed (kn) and displacement (t); speed-separable with ``50 log10(U / 10 kn)``."""
 
     name: ClassVar[str] = "ross"
     title: ClassVar[str] = "Ross (1976)"
     reference: ClassVar[str] = "Ross (1976), Mechanics of Underwater Noise, ch. 8"
     inputs: ClassVar[tuple[str, ...]] = ("speed_kn", "displacement_t")
+    speed_exponent: ClassVar[int] = 5
 
     def density_db(self, ship: Ship, frequency_hz: ArrayLike) -> NDArray[np.float64]:
         """Ross spectral density level (dB re 1 uPa^2 m^2/Hz) of ``ship`` at ``frequency_hz`` (Hz)."""
         return density_db(ship.speed_kn, float(ship.value("displacement_t")), frequency_hz)
+
+    def reference_speed_kn(self, ship: Ship) -> float:
+        """Ross's reference speed, 10 kn, for every ship."""
+        return REFERENCE_SPEED_KN
+
+    def reference_band_levels_db(self, ship: Ship, bands: BandSet = STANDARD_BANDS) -> NDArray[np.float64]:
+        """Band levels at 10 kn (dB re 1 uPa m) with the ship's displacement (t)."""
+        density = density_db(REFERENCE_SPEED_KN, float(ship.value("displacement_t")), bands.centre_hz)
+        return band_level_from_density(density, bands)

@@ -29,6 +29,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from mute_console.acoustics.source_levels.classes import je_class
 from mute_console.errors import MuteError
 
 M_PER_FT = 0.3048
@@ -83,8 +84,6 @@ class Ship(BaseModel):
     @classmethod
     def _known_class(cls, value: str) -> str:
         """Normalise to a JE class id (aliases like 'research' accepted)."""
-        from mute_console.acoustics.source_levels.jomopans_echo import je_class
-
         try:
             return je_class(value).name
         except MuteError as exc:

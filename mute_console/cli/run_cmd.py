@@ -38,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def _run(args: argparse.Namespace) -> int:
-    from mute_console.acoustics.source_levels.jomopans_echo import broadband_db
+    from mute_console.acoustics.source_levels import ship_source_levels
     from mute_console.data.environment import load_environment
     from mute_console.data.geo import utm_to_latlon
     from mute_console.errors import MuteError
@@ -87,7 +87,7 @@ def _run(args: argparse.Namespace) -> int:
 
     closest_km = np.min(np.linalg.norm(tracks.xy_m - samples.ship_xy_m[None], axis=-1), axis=1) / 1000
     start_lat, start_lon = utm_to_latlon(*tracks.xy_m[:, 0, :].T)
-    sl = broadband_db(ship.je_class, voyage.speeds_kn, ship.length_m, field.bands)
+    sl = ship_source_levels(ship.je_class, ship.length_m, field.bands).broadband_db(voyage.speeds_kn)
     result = {
         "scenario": scenario.name,
         "ship": {"name": ship.name, "je_class": ship.je_class, "length_m": ship.length_m},

@@ -211,8 +211,7 @@ def _query(args: argparse.Namespace) -> int:
     import numpy as np
 
     from mute_console.acoustics.bands import power_sum_db
-    from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
-    from mute_console.acoustics.source_levels.ship import M_PER_FT
+    from mute_console.acoustics.source_levels import Ship, source_levels_of
     from mute_console.acoustics.tl_table.surrogate import surrogate_from_file
     from mute_console.data.environment import load_environment
     from mute_console.data.geo import latlon_to_utm
@@ -225,6 +224,12 @@ def _query(args: argparse.Namespace) -> int:
             raise MuteError(f"{flag}: LAT LON must be degrees (-90..90, -180..180), got {lat:g} {lon:g}")
     if not (np.isfinite(depth) and 0 <= depth <= 1000):
         raise MuteError(f"--receiver DEPTH must be 0-1000 m, got {depth:g}")
+    ship = Ship.validated(
+        labels={"ship_class": "--ship-class", "speed_kn": "--speed-kn", "length_m": "--length-ft"},
+        ship_class=args.ship_class,
+        speed_kn=args.speed_kn,
+        length_ft=args.length_ft,
+    )
     sx, sy = (float(v) for v in latlon_to_utm(s_lat, s_lon))
     rx, ry = (float(v) for v in latlon_to_utm(r_lat, r_lon))
     env = load_environment()
@@ -258,7 +263,7 @@ def _query(args: argparse.Namespace) -> int:
         )
     tl = surrogate.tl_db(ship_xy, np.array([rx, ry]), depth)
     bands = surrogate.bands
-    sl = band_levels_db(args.ship_class, args.speed_kn, args.length_ft * M_PER_FT, bands)
+    sl = source_levels_of(ship, bands).band_levels_db(ship.speed_kn)
     rl = sl - tl
     broadband = float(power_sum_db(rl, axis=-1))
     result = {

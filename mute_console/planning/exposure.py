@@ -2,7 +2,8 @@
 
 The voyage is sampled at ``substeps`` points per leg (mid-points of equal
 sub-intervals, so each sample stands for ``dt / substeps`` seconds). At each
-sample the ship's JOMOPANS-ECHO band source level at the leg speed, minus the
+sample the ship's band source level at the leg speed (a speed-separable
+source-level model, JOMOPANS-ECHO by default), minus the
 band TL to each whale from a :class:`TransmissionLossField`, plus an optional
 auditory weighting, gives the received band levels; the broadband level is
 their power sum and the SEL integrates it over time (see
@@ -17,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mute_console.acoustics import metrics
-from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
+from mute_console.acoustics.source_levels import DEFAULT_MODEL, ship_source_levels
 from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.acoustics.weighting import weighting_db
 from mute_console.voyage import Voyage
@@ -87,8 +88,14 @@ def voyage_exposure(
     whale_depth_m: ArrayLike,
     field: TransmissionLossField,
     weighting: str = "none",
+    *,
+    source_model: str = DEFAULT_MODEL,
 ) -> Exposure:
-    """Exposure of whales at ``whale_xy_m`` (n_whale, m, 2) / ``whale_depth_m`` (n_whale, m) (m)."""
+    """Exposure of whales at ``whale_xy_m`` (n_whale, m, 2) / ``whale_depth_m`` (n_whale, m) (m).
+
+    The ship (``ship_class``, ``length_m`` in m) radiates as the speed-separable
+    ``source_model`` gives.
+    """
     wxy = np.asarray(whale_xy_m, dtype=float)
     wz = np.asarray(whale_depth_m, dtype=float)
     m = samples.times_s.size
@@ -96,7 +103,8 @@ def voyage_exposure(
         raise ValueError(
             f"whale arrays must be (n_whale, {m}, 2) and (n_whale, {m}); got {wxy.shape}, {wz.shape}"
         )
-    source = band_levels_db(ship_class, samples.speed_kn, length_m, field.bands)  # (m, n_band)
+    levels = ship_source_levels(ship_class, length_m, field.bands, source_model)
+    source = levels.band_levels_db(samples.speed_kn)  # (m, n_band)
     tl = field.tl_db(samples.ship_xy_m[None, :, :], wxy, wz)  # (n_whale, m, n_band)
     band = source[None, :, :] - tl + weighting_db(weighting, field.bands.centre_hz)
     broadband = metrics.broadband_db(band)

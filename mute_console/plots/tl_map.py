@@ -5,8 +5,8 @@ position, receivers on a regular UTM 10N grid around it at one depth, and
 filled contours of one of
 
 * ``band TL`` (dB): the transmission loss of one decidecade band;
-* ``band RL`` (dB re 1 uPa): the JOMOPANS-ECHO band source level of the ship
-  (dB re 1 uPa m) minus the band TL;
+* ``band RL`` (dB re 1 uPa): the band source level of the ship (dB re 1 uPa m;
+  a speed-separable source-level model, JOMOPANS-ECHO by default) minus the band TL;
 * ``broadband RL`` (dB re 1 uPa): band source level minus band TL,
   power-summed over every band of the TL field (the paper's received level);
 * ``broadband TL`` (dB): broadband source level minus broadband RL, i.e. the
@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mute_console.acoustics.bands import power_sum_db
-from mute_console.acoustics.source_levels.ship import Ship
+from mute_console.acoustics.source_levels import DEFAULT_MODEL, Ship, get_model, source_levels_of
 from mute_console.acoustics.tl_field import TransmissionLossField, no_field
 from mute_console.data.environment import Environment
 from mute_console.data.geo import latlon_to_utm, utm_to_lonlat
@@ -126,6 +126,8 @@ class TLMap:
     """UTM positions (n, 2) of the TL table's sources, for a table field."""
     notes: tuple[str, ...] = ()
     """One-line caveats (map depth beyond the table's depths, radius beyond the table radius)."""
+    source_model: str = DEFAULT_MODEL
+    """The source-level model of the ship's levels."""
 
     # ------------------------------------------------------------- labels
     @property
@@ -241,6 +243,7 @@ def compute_tl_map(
     below_seabed: str = "seabed",
     field_label: str | None = None,
     max_ship_offset_m: float | None = DEFAULT_MAX_SHIP_OFFSET_M,
+    source_model: str = DEFAULT_MODEL,
 ) -> TLMap:
     """The TL / received-level map around a ship at (``source_lat``, ``source_lon``) (deg).
 
@@ -338,9 +341,8 @@ def compute_tl_map(
     source_level: float | None = None
     sl = np.zeros(nominal.size)
     if ship is not None and need_ship:
-        from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
-
-        sl = np.asarray(band_levels_db(ship.ship_class, ship.speed_kn, ship.length_m, field.bands), float)
+        levels = source_levels_of(ship, field.bands, source_model)
+        sl = np.asarray(levels.band_levels_db(ship.speed_kn), float)
     if position is not None:
         if quantity == "tl":
             values = tl[:, position]
@@ -387,6 +389,7 @@ def compute_tl_map(
         seabed_receivers=on_seabed,
         table_source_xy=table_xy,
         notes=tuple(notes),
+        source_model=source_model,
     )
 
 
@@ -620,7 +623,8 @@ def _title(m: TLMap, step_db: float) -> str:
         line1 += f" ({m.band_label.removeprefix('broadband ')}, {m.bands_hz.size} bands)"
     if m.ship is not None:
         s = m.ship
-        ship = f"ship: {s.ship_class}, {s.speed_kn:g} kn, {s.length_m:.0f} m (JOMOPANS-ECHO)"
+        model = get_model(m.source_model).title
+        ship = f"ship: {s.ship_class}, {s.speed_kn:g} kn, {s.length_m:.0f} m ({model})"
         if m.source_level_db is not None:
             ship += f", SL {m.source_level_db:.1f} dB re 1 µPa m"
     else:

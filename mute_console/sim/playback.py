@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mute_console.acoustics.bands import power_sum_db
-from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
+from mute_console.acoustics.source_levels import ship_source_levels
 from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.data.geo import utm_to_latlon
 from mute_console.errors import MuteError
@@ -116,7 +116,7 @@ class Playback:
             bands = STANDARD_BANDS
         if len(bands.centre_hz) != bands_n:
             raise MuteError("the plan's exposure has another band set than the field's; pass the field")
-        band_sl = band_levels_db(ship.je_class, voyage.speeds_kn, ship.length_m, bands)  # (n_legs, n_band)
+        band_sl = ship_source_levels(ship.je_class, ship.length_m, bands).band_levels_db(voyage.speeds_kn)
         lat, lon = utm_to_latlon(voyage.xy_m[:, 0], voyage.xy_m[:, 1])
         t_lat, t_lon = tracks.latlon()
         energy = 10.0 ** (exposure.received_db / 10.0) * samples.dt_s[None, :]  # (n_whale, m)

@@ -13,8 +13,9 @@ arrived for ``fix_timeout_s`` (s of simulated time) the feed counts as ended:
 :meth:`ShipAgent.feed_ended` reports it once, and the simulation replans from
 where the ship is, so that it rejoins a plan.
 
-The source level is JOMOPANS-ECHO at the ship's speed; speeds below
-:data:`MIN_SOURCE_SPEED_KN` use that speed (the model is undefined at 0 kn).
+The source level is the speed-separable ``source_model``'s (JOMOPANS-ECHO by
+default) at the ship's speed; speeds below :data:`MIN_SOURCE_SPEED_KN` use that
+speed (the speed term is undefined at 0 kn).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from numpy.typing import NDArray
 from pyproj import Geod
 
 from mute_console.acoustics.bands import BandSet, power_sum_db
-from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
+from mute_console.acoustics.source_levels import DEFAULT_MODEL, ship_source_levels
 from mute_console.data.geo import KNOT_M_S, latlon_to_utm, utm_to_latlon
 from mute_console.errors import MuteError
 from mute_console.scenario import Scenario
@@ -83,13 +84,21 @@ class ShipAgent:
     """The simulated ship of ``scenario`` on ``voyage``; source levels in the field's ``bands``."""
 
     def __init__(
-        self, scenario: Scenario, voyage: Voyage, bands: BandSet, *, fix_timeout_s: float = FIX_TIMEOUT_S
+        self,
+        scenario: Scenario,
+        voyage: Voyage,
+        bands: BandSet,
+        *,
+        fix_timeout_s: float = FIX_TIMEOUT_S,
+        source_model: str = DEFAULT_MODEL,
     ) -> None:
         if not fix_timeout_s > 0:
             raise MuteError("fix_timeout_s must be > 0 s")
         self.ship_class = scenario.ship.je_class
         self.length_m = scenario.ship.length_m
         self.bands = bands
+        self.levels = ship_source_levels(self.ship_class, self.length_m, bands, source_model)
+        """The ship's band source levels at any speed."""
         self.fix_timeout_s = float(fix_timeout_s)
         self._fix: _Fix | None = None
         self._feed_active = False
@@ -184,7 +193,7 @@ class ShipAgent:
         speed = max(float(speed_kn), MIN_SOURCE_SPEED_KN)
         hit = self._source_cache.get(speed)
         if hit is None:
-            band = band_levels_db(self.ship_class, speed, self.length_m, self.bands)
+            band = self.levels.band_levels_db(speed)
             band.setflags(write=False)
             hit = (band, float(power_sum_db(band, axis=-1)))
             if len(self._source_cache) > 4096:

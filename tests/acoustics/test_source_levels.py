@@ -518,3 +518,51 @@ def test_cli_help_is_meaningful(run, capsys: pytest.CaptureFixture[str]) -> None
     assert code == 0
     for needle in ("--ship-class", "--ais-type", "--compare", "dB re 1 uPa m", "jomopans-echo", "wittekind"):
         assert needle in text
+
+
+# ---------------------------------------------------------------- speed-separable form
+
+
+@pytest.mark.parametrize("ship_class", JE_CLASS_NAMES)
+def test_je_separable_levels_are_the_je_functions_bit_for_bit(ship_class: str) -> None:
+    from mute_console.acoustics.source_levels import ship_source_levels
+
+    speeds = np.linspace(3.0, 25.0, 45)
+    levels = ship_source_levels(ship_class, 187.3)
+    assert levels.model == "jomopans-echo" and levels.speed_exponent == 6
+    assert levels.reference_speed_kn == JE_CLASSES[ship_class].reference_speed_kn
+    np.testing.assert_array_equal(
+        levels.band_levels_db(speeds), jomopans_echo.band_levels_db(ship_class, speeds, 187.3)
+    )
+    np.testing.assert_array_equal(
+        levels.band_levels_db(12.7), jomopans_echo.band_levels_db(ship_class, 12.7, 187.3)
+    )
+    np.testing.assert_array_equal(
+        levels.broadband_db(speeds), jomopans_echo.broadband_db(ship_class, speeds, 187.3)
+    )
+
+
+@pytest.mark.parametrize("name", ["jomopans-echo", "ross"])
+def test_separable_levels_match_the_models_own_spectrum(name: str) -> None:
+    from mute_console.acoustics.source_levels import source_levels_of
+
+    ship = Ship(ship_class="bulker", speed_kn=9.0, length_m=200.0, displacement_t=30_000.0)
+    levels = source_levels_of(ship, STANDARD_BANDS, name)
+    model = get_model(name)
+    for v in (6.0, 10.0, 14.5):
+        np.testing.assert_allclose(
+            levels.band_levels_db(v), model.band_levels_db(ship.with_speed(v)), atol=1e-9
+        )
+    assert levels.reference_band_db.flags.writeable is False
+
+
+def test_only_separable_models_can_be_planned_with() -> None:
+    from mute_console.acoustics.source_levels import separable_models, ship_source_levels
+
+    assert separable_models() == ("jomopans-echo", "ross")
+    with pytest.raises(MuteError, match=r"'wittekind' has no speed-separable form.*jomopans-echo, ross"):
+        ship_source_levels("other", 200.0, model="wittekind")
+    with pytest.raises(MuteError, match="unknown ship class 'submarine'"):
+        ship_source_levels("submarine", 200.0)
+    with pytest.raises(MuteError, match="speed_kn must be > 0"):
+        ship_source_levels("other", 200.0).band_levels_db([10.0, 0.0])

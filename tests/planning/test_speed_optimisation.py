@@ -116,6 +116,27 @@ def test_vectorised_objective_matches_exposure_from_scratch(problem: SpeedProble
     np.testing.assert_allclose(problem.sel_db(X), np.array(direct), atol=0.05)
 
 
+def test_a_second_source_model_plans_through_the_same_interface() -> None:
+    """Ross (50 log10 v): the compiled kernel, the array code and exposure from scratch agree."""
+    ross = _problem(source_model="ross")
+    assert (ross.speed_exponent, ross.v_ref_kn, ross.source.model) == (5, 10.0, "ross")
+    X = _random_feasible(ross, 4, seed=3)
+    np.testing.assert_allclose(ross.energy(X), ross.energy_numpy(X), rtol=1e-12)
+    _, grad = ross.objective_and_gradient(X[0])
+    h = 1e-5
+    eye = np.eye(ross.n_legs)
+    fd = (ross.objective(X[0] + h * eye) - ross.objective(X[0] - h * eye)) / (2 * h)
+    np.testing.assert_allclose(grad[0], fd, atol=1e-5 * max(1.0, np.abs(fd).max()))
+    samples = sample_voyage(ross.voyage(X[1]), ross.substeps)
+    wxy, wz = ross.whales(samples.times_s)
+    direct = voyage_exposure(samples, "bulker", 190.0, wxy, wz, FIELD, source_model="ross").sel_db
+    np.testing.assert_allclose(ross.sel_db(X[1])[0], direct, atol=0.05)
+    best = optimise_dp(ross, speed_step_kn=0.5)  # the DP's quietest profile beats sailing at constant speed
+    assert best.j_s_db <= ross.objective(np.full(ross.n_legs, ross.mean_speed_kn))[0] + 1e-9
+    with pytest.raises(MuteError, match="no speed-separable form"):
+        _problem(source_model="randi")
+
+
 def test_gradient_matches_finite_differences(problem: SpeedProblem) -> None:
     x = _random_feasible(problem, 1, seed=5)[0]
     j, grad = problem.objective_and_gradient(x)

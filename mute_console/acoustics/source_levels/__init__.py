@@ -67,15 +67,13 @@ def separable_models() -> tuple[str, ...]:
     return tuple(n for n in MODELS.names() if isinstance(MODELS.get(n), SpeedSeparableModel))
 
 
-def ship_source_levels(
-    ship_class: str, length_m: float, bands: BandSet = STANDARD_BANDS, model: str = DEFAULT_MODEL
+def source_levels_of(
+    ship: Ship, bands: BandSet = STANDARD_BANDS, model: str = DEFAULT_MODEL
 ) -> ShipSourceLevels:
-    """Band source levels at any speed of a ship of ``ship_class`` and ``length_m`` (m), by ``model``.
+    """Band source levels of ``ship`` at any speed (``ship.speed_kn`` is not read), by ``model``.
 
-    ``model`` must be speed-separable (:func:`separable_models`); another model, an
-    unknown model or class, or a bad length is a one-line :class:`MuteError`.
-    Inputs the model needs beyond class and length take their
-    :data:`COMPARISON_DEFAULTS` (reported as ``assumed_inputs``).
+    ``model`` must be speed-separable (:func:`separable_models`); another model or an
+    unknown name is a one-line :class:`MuteError`.
     """
     chosen = get_model(model)
     if not isinstance(chosen, SpeedSeparableModel):
@@ -83,8 +81,20 @@ def ship_source_levels(
             f"source-level model {chosen.name!r} has no speed-separable form; "
             f"planning and the maps need one of {', '.join(separable_models())}"
         )
-    ship = Ship.validated(ship_class=ship_class, length_m=length_m, speed_kn=_ANY_SPEED_KN)
     return chosen.source_levels(ship, bands)
+
+
+def ship_source_levels(
+    ship_class: str, length_m: float, bands: BandSet = STANDARD_BANDS, model: str = DEFAULT_MODEL
+) -> ShipSourceLevels:
+    """:func:`source_levels_of` a ship of ``ship_class`` and ``length_m`` (m).
+
+    An unknown class or a bad length is a one-line :class:`MuteError`. Inputs the
+    model needs beyond class and length take their :data:`COMPARISON_DEFAULTS`
+    (reported as ``assumed_inputs``).
+    """
+    ship = Ship.validated(ship_class=ship_class, length_m=length_m, speed_kn=_ANY_SPEED_KN)
+    return source_levels_of(ship, bands, model)
 
 
 __all__ = [
@@ -113,4 +123,5 @@ __all__ = [
     "jomopans_echo",
     "separable_models",
     "ship_source_levels",
+    "source_levels_of",
 ]

@@ -26,9 +26,10 @@ The MUTE-DSS paper prints the baseline term with a typo; the published JE term
 (dB re 1 uPa m) are ``L(f_c) + 10 log10(bandwidth)`` at the exact band centres.
 
 Every function here broadcasts over speed: an array of speeds of shape ``S``
-gives spectra of shape ``S + (n_frequencies,)``. The optimiser can precompute
-:func:`speed_independent_band_levels_db` once per ship and add
-:func:`speed_term_db` per speed.
+gives spectra of shape ``S + (n_frequencies,)``. The model is speed-separable
+(:class:`~mute_console.acoustics.source_levels.separable.SpeedSeparableModel`):
+its reference band levels are :func:`speed_independent_band_levels_db` at the
+class reference speed and its speed term is :func:`speed_term_db` (``n = 6``).
 """
 
 from __future__ import annotations

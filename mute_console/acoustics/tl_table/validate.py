@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 
 from mute_console.acoustics.bands import power_sum_db
 from mute_console.acoustics.propagation import get_model, radial_band_tl
-from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
+from mute_console.acoustics.source_levels import ship_source_levels
 from mute_console.acoustics.source_levels.ship import M_PER_FT
 from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.acoustics.tl_table.geometry import (
@@ -279,7 +279,8 @@ def validate(
     finally:
         table.close()
     bands = table.bands
-    sl = band_levels_db(SHIP["ship_class"], SHIP["speed_kn"], SHIP["length_ft"] * M_PER_FT, bands)
+    levels = ship_source_levels(SHIP["ship_class"], SHIP["length_ft"] * M_PER_FT, bands)
+    sl = levels.band_levels_db(SHIP["speed_kn"])
     rl_ref = power_sum_db(sl - pairs["tl_db"], axis=-1)
     ship_range = np.linalg.norm(pairs["receiver_xy"] - pairs["source_xy"], axis=-1)
 

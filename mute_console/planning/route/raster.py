@@ -12,11 +12,12 @@ Cost of a route ``P`` (what BIT* minimises)::
 
       r(x) = mean_{w, t} sum_b 10^((SL_b(v_nom) + W_b - TL_b(x -> whale_w(t))) / 10) / 10^(RL_ref / 10)
 
-  with ``SL_b`` the JOMOPANS-ECHO band source level at the nominal speed
-  ``v_nom`` (kn), ``W_b`` the optional auditory weighting (dB) and ``TL_b``
-  the band TL of a :class:`TransmissionLossField`. Intensities, not dB, so
-  ``r >= 0`` as BIT* requires, and a path 2 km from a whale costs about
-  twice one 4 km away (cylindrical spreading), which is what exposure does.
+  with ``SL_b`` the ship's band source level at the nominal speed ``v_nom``
+  (kn; a speed-separable source-level model, JOMOPANS-ECHO by default),
+  ``W_b`` the optional auditory weighting (dB) and ``TL_b`` the band TL of a
+  :class:`TransmissionLossField`. Intensities, not dB, so ``r >= 0`` as BIT*
+  requires, and a path 2 km from a whale costs about twice one 4 km away
+  (cylindrical spreading), which is what exposure does.
 * ``lambda`` (``length_weight``, dimensionless, > 0) makes every metre cost
   at least ``lambda``: the path stays efficient, and ``lambda * distance`` is
   an admissible heuristic.
@@ -42,7 +43,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry.base import BaseGeometry
 
-from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
+from mute_console.acoustics.source_levels import DEFAULT_MODEL, ship_source_levels
 from mute_console.acoustics.tl_field import TransmissionLossField, received_power
 from mute_console.acoustics.weighting import weighting_db
 from mute_console.errors import MuteError
@@ -187,6 +188,7 @@ def exposure_cost_raster(
     weighting: str = "none",
     max_times: int = DEFAULT_MAX_TIMES,
     chunk_pairs: int = 200_000,
+    source_model: str = DEFAULT_MODEL,
 ) -> CostRaster:
     """The exposure density raster r (see the module docstring) over ``region`` (UTM m polygon).
 
@@ -222,7 +224,8 @@ def exposure_cost_raster(
     need = shapely.intersects_xy(near, X, Y)
     cx, cy = X[need], Y[need]
 
-    source = band_levels_db(ship_class, float(speed_kn), float(length_m), field.bands)
+    levels = ship_source_levels(ship_class, float(length_m), field.bands, source_model)
+    source = levels.band_levels_db(float(speed_kn))
     source = source + weighting_db(weighting, field.bands.centre_hz)  # (n_band,)
     band_power = 10.0 ** ((source - reference_db) / 10.0)  # relative to RL_ref
     values = np.empty(cx.size)

@@ -162,7 +162,7 @@ def _leg_lattice(
     t0 = np.take_along_axis(t_rows, i0, axis=1)
     fine = t0 + (np.take_along_axis(t_rows, i0 + 1, axis=1) - t0) * (u - i0)  # (K, Lx)
     speeds = lat.speeds_kn(steps, problem.dt_s)
-    factor = (speeds / problem.v_ref_kn) ** 6 * (problem.dt_s / K)
+    factor = (speeds / problem.v_ref_kn) ** problem.speed_exponent * (problem.dt_s / K)
     return np.ascontiguousarray(fine), o, fr, factor
 
 

@@ -3,7 +3,8 @@
 :func:`population_energy` is :meth:`~.problem.SpeedProblem.energy` as one loop:
 leg by leg, every individual reads that leg's ``K`` table rows (the ship's reachable
 window at each substep time) while they are in cache, and no ``[pop, n_sample]``
-temporaries are formed.
+temporaries are formed. The table is received power at the ship's reference speed,
+scaled per leg by ``(v / v_ref)^n`` (the source model's speed term).
 """
 
 from __future__ import annotations
@@ -13,8 +14,34 @@ import numpy as np
 from numpy.typing import NDArray
 
 
-@nb.njit(cache=True, fastmath=True)
 def population_energy(
+    table: NDArray[np.float64],
+    window_start: NDArray[np.float64],
+    frac: NDArray[np.float64],
+    speeds_kn: NDArray[np.float64],
+    cells_per_kn: float,
+    v_ref_kn: float,
+    speed_exponent: int,
+    sample_dt_s: float,
+    out: NDArray[np.float64],
+) -> None:
+    """Whale energies (uPa^2 s) into ``out`` (pop, n_whale) for ``speeds_kn`` (pop, n_legs) (kn).
+
+    ``table`` (n_sample, window, n_whale): received power at the reference speed ``v_ref_kn`` (kn)
+    (uPa^2) at the grid nodes of each sample's window; ``window_start`` (n_sample,): the window's
+    first node; ``frac`` (K,): substep positions within a leg; ``cells_per_kn``: grid cells per
+    leg per kn; ``speed_exponent``: ``n`` of the speed scaling ``(v / v_ref_kn)^n``;
+    ``sample_dt_s``: dt / K (s). Sample distances outside a window are clamped to it.
+    """
+    args = (table, window_start, frac, speeds_kn, cells_per_kn, v_ref_kn)
+    if speed_exponent == 6:
+        _energy_v6(*args, sample_dt_s, out)
+    else:
+        _energy_vn(*args, int(speed_exponent), sample_dt_s, out)
+
+
+@nb.njit(cache=True, fastmath=True)
+def _energy_v6(
     table: NDArray[np.float64],
     window_start: NDArray[np.float64],
     frac: NDArray[np.float64],
@@ -24,13 +51,39 @@ def population_energy(
     sample_dt_s: float,
     out: NDArray[np.float64],
 ) -> None:
-    """Whale energies (uPa^2 s) into ``out`` (pop, n_whale) for ``speeds_kn`` (pop, n_legs) (kn).
+    """:func:`population_energy` for ``n = 6`` (JOMOPANS-ECHO), compiled with the power as a constant."""
+    _energy(table, window_start, frac, speeds_kn, cells_per_kn, v_ref_kn, 6, sample_dt_s, out)
 
-    ``table`` (n_sample, window, n_whale): received power at the reference speed (uPa^2) at the
-    grid nodes of each sample's window; ``window_start`` (n_sample,): the window's first node;
-    ``frac`` (K,): substep positions within a leg; ``cells_per_kn``: grid cells per leg per kn;
-    ``sample_dt_s``: dt / K (s). Sample distances outside a window are clamped to it.
-    """
+
+@nb.njit(cache=True, fastmath=True)
+def _energy_vn(
+    table: NDArray[np.float64],
+    window_start: NDArray[np.float64],
+    frac: NDArray[np.float64],
+    speeds_kn: NDArray[np.float64],
+    cells_per_kn: float,
+    v_ref_kn: float,
+    speed_exponent: int,
+    sample_dt_s: float,
+    out: NDArray[np.float64],
+) -> None:
+    """:func:`population_energy` for any ``n``."""
+    _energy(table, window_start, frac, speeds_kn, cells_per_kn, v_ref_kn, speed_exponent, sample_dt_s, out)
+
+
+@nb.njit(inline="always", fastmath=True)
+def _energy(
+    table: NDArray[np.float64],
+    window_start: NDArray[np.float64],
+    frac: NDArray[np.float64],
+    speeds_kn: NDArray[np.float64],
+    cells_per_kn: float,
+    v_ref_kn: float,
+    speed_exponent: int,
+    sample_dt_s: float,
+    out: NDArray[np.float64],
+) -> None:
+    """The loop of :func:`population_energy` (inlined into each compiled entry point)."""
     pop, n_legs = speeds_kn.shape
     n_k = frac.size
     width = table.shape[1]
@@ -57,8 +110,11 @@ def population_energy(
                     a = row[i0, w]
                     acc[w] += a + (row[i0 + 1, w] - a) * fr
             x = v / v_ref_kn
-            x2 = x * x
-            factor = x2 * x2 * x2 * sample_dt_s
+            if speed_exponent == 6:  # three multiplications instead of pow
+                x2 = x * x
+                factor = x2 * x2 * x2 * sample_dt_s
+            else:
+                factor = x**speed_exponent * sample_dt_s
             for w in range(n_whale):
                 out[p, w] += acc[w] * factor
             start[p] = st + d

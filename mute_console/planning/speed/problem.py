@@ -7,20 +7,23 @@ exposure samples of leg ``i`` (the same ``substeps`` sub-interval centres as
 :func:`~mute_console.planning.exposure.sample_voyage`) sit at
 ``s_i + f_k v_i dt`` with ``f_k = (k + 1/2) / substeps``.
 
-Precomputation. The JOMOPANS-ECHO speed term ``60 log10(v / v_c)`` is the
-same in every band, so the broadband received level of whale ``w`` at sample
-``m`` with the ship at distance ``s`` is ``60 log10(v / v_c) + G_w(m, s)``,
+Precomputation. The ship's source model is speed-separable
+(:class:`~mute_console.acoustics.source_levels.ShipSourceLevels`): its speed
+term ``10 n log10(v / v_c)`` is the same in every band (JOMOPANS-ECHO: ``n = 6``,
+``v_c`` the class reference speed), so the broadband received level of whale
+``w`` at sample ``m`` with the ship at distance ``s`` is
+``10 n log10(v / v_c) + G_w(m, s)``,
 
     G_w(m, s) = 10 log10 sum_b 10^((SL0_b - TL_b(route(s), whale_w(t_m)) + W_b) / 10),
 
-with ``SL0`` the speed-independent band levels and ``W`` the weighting. The
+with ``SL0`` the band levels at ``v_c`` and ``W`` the weighting. The
 table stores ``10^(G/10)`` (the received power at ``v = v_c``) on a uniform
 along-route grid (``grid_step_m``, default 50 m) for every sample time and
 whale, only over the distances the ship can reach at that time within the
 speed bounds (a window per sample time), and interpolates it linearly in
 ``s``. The energy of whale ``w`` is then
 
-    E_w = dt / substeps * sum_i (v_i / v_c)^6 sum_k P_w(m_ik, s_i + f_k v_i dt)   [uPa^2 s]
+    E_w = dt / substeps * sum_i (v_i / v_c)^n sum_k P_w(m_ik, s_i + f_k v_i dt)   [uPa^2 s]
 
 and ``SEL_w = 10 log10(E_w / 1 h)``, ``J_s = mean_w SEL_w`` (dB re 1 uPa^2 h):
 one gather, one lerp and two reductions for a whole population.
@@ -41,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mute_console.acoustics.source_levels.jomopans_echo import je_class, speed_independent_band_levels_db
+from mute_console.acoustics.source_levels import DEFAULT_MODEL, ship_source_levels
 from mute_console.acoustics.tl_field import TransmissionLossField, received_power
 from mute_console.acoustics.weighting import weighting_db
 from mute_console.errors import MuteError
@@ -155,7 +158,8 @@ class SpeedProblem:
 
     Built from the route polyline ``route_xy_m`` (UTM m), the voyage duration
     ``eta_h`` (h) split into ``n_legs`` equal legs, the speed bounds (kn),
-    the ship (JE class, length in m), the whales (a source callable, see
+    the ship (class, length in m, and its speed-separable ``source_model``,
+    JOMOPANS-ECHO by default), the whales (a source callable, see
     :mod:`~mute_console.planning.speed.whales`, or :class:`WhaleTracks`), the
     TL field and the weighting. ``start_time_s`` (s) is the absolute time of
     the first leg (non-zero when re-planning the rest of a voyage); whales are
@@ -185,6 +189,7 @@ class SpeedProblem:
         start_time_s: float = 0.0,
         chunk_pairs: int = DEFAULT_CHUNK_PAIRS,
         tables_from: SpeedProblem | None = None,
+        source_model: str = DEFAULT_MODEL,
     ) -> None:
         t_build = time.perf_counter()
         if n_legs < 1 or substeps < 1:
@@ -198,8 +203,10 @@ class SpeedProblem:
         self.n_legs = int(n_legs)
         self.speed_min_kn = float(speed_min_kn)
         self.speed_max_kn = float(speed_max_kn)
-        self.ship_class = je_class(ship_class).name
+        self.ship_class = str(ship_class)
         self.length_m = float(length_m)
+        self.source = ship_source_levels(self.ship_class, self.length_m, field.bands, source_model)
+        """The ship's band source levels: reference levels at ``v_ref_kn`` and the speed exponent."""
         self.whales = as_whale_source(whales)
         self.field = field
         self.weighting = weighting
@@ -220,7 +227,8 @@ class SpeedProblem:
             )
         self.dt_s = duration / self.n_legs
         self.mean_speed_kn = needed_kn
-        self.v_ref_kn = je_class(self.ship_class).reference_speed_kn
+        self.v_ref_kn = self.source.reference_speed_kn
+        self.speed_exponent = self.source.speed_exponent
         self.frac = (np.arange(self.substeps) + 0.5) / self.substeps
         leg_t = np.arange(self.n_legs)[:, None] * self.dt_s + self.frac[None, :] * self.dt_s
         self.sample_times_s = self.start_time_s + leg_t.ravel()
@@ -262,11 +270,8 @@ class SpeedProblem:
             h.update(np.ascontiguousarray(arr).tobytes())
         fp = getattr(self.field, "fingerprint", None)
         field_id = fp() if callable(fp) else f"{self.field.name}:{id(self.field)}"
-        h.update(
-            repr(
-                (field_id, self.ship_class, self.length_m, self.weighting, self.substeps, self.grid_step_m)
-            ).encode()
-        )
+        key = (field_id, self.source.model, self.ship_class, self.length_m, self.weighting)
+        h.update(repr((*key, self.substeps, self.grid_step_m)).encode())
         return h.hexdigest()[:24]
 
     def _slice_tables(self, other: SpeedProblem, first: NDArray[np.intp], width: int) -> bool:
@@ -312,7 +317,7 @@ class SpeedProblem:
         if self.n_whales < 1:
             raise MuteError("need at least one whale")
         bands = self.field.bands
-        self.sl0_band_db = speed_independent_band_levels_db(self.ship_class, self.length_m, bands)
+        self.sl0_band_db = self.source.reference_band_db
         self.weighting_band_db = weighting_db(self.weighting, bands.centre_hz)
         lin = 10.0 ** ((self.sl0_band_db + self.weighting_band_db) / 10.0)  # (n_band,)
         power = np.empty((self.n_whales, m, width))
@@ -385,6 +390,7 @@ class SpeedProblem:
             v,
             KN_M_S * self.dt_s / self.grid_step_m,
             self.v_ref_kn,
+            self.speed_exponent,
             self.dt_s / self.substeps,
             out,
         )
@@ -416,7 +422,7 @@ class SpeedProblem:
             i0 = u.astype(np.intp)
             u -= i0  # lerp fraction
             i0 += row0
-            factor = (vv / self.v_ref_kn) ** 6 * (self.dt_s / K)  # 10^(60 log10(v/v_c)/10) dt/K
+            factor = (vv / self.v_ref_kn) ** self.speed_exponent * (self.dt_s / K)  # 10^(term/10) dt/K
             for w in range(self.n_whales):
                 p = np.take(self._p0[w], i0)
                 inc = np.take(self._dp[w], i0)
@@ -429,9 +435,9 @@ class SpeedProblem:
     def objective_and_gradient(self, speeds_kn: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """J_s (dB re 1 uPa^2 h), (pop,), and its gradient dJ_s/dv (dB/kn), (pop, n_legs).
 
-        Exact for the tabulated model: with ``a_i = (v_i / v_c)^6``, leg length
+        Exact for the tabulated model: with ``a_i = (v_i / v_c)^n``, leg length
         ``d_i = c v_i`` and sample distances ``s_ik = sum_{j<i} d_j + f_k d_i``,
-        ``dE/dv_q = dt/K [6 a_q / v_q sum_k P_qk + c (sum_{i>q} a_i sum_k P'_ik
+        ``dE/dv_q = dt/K [n a_q / v_q sum_k P_qk + c (sum_{i>q} a_i sum_k P'_ik
         + a_q sum_k f_k P'_qk)]`` with ``P'`` the slope of the interpolated
         table (one-sided at grid nodes, zero where clamped).
         """
@@ -447,7 +453,7 @@ class SpeedProblem:
         u -= i0
         i0 += self._row0.reshape(n, K)
         scale = self.dt_s / K
-        a = (v / self.v_ref_kn) ** 6
+        a = (v / self.v_ref_kn) ** self.speed_exponent
         energy = np.empty((pop, self.n_whales))
         grad = np.zeros((pop, n))
         c = KN_M_S * self.dt_s
@@ -460,7 +466,7 @@ class SpeedProblem:
             f_leg = a * (slope * self.frac).sum(axis=2)
             after = np.cumsum(d_leg[:, ::-1], axis=1)[:, ::-1] - d_leg  # sum over i > q
             e = scale * np.sum(a * leg_p, axis=1)
-            de = scale * (6.0 * a / v * leg_p + c * (after + f_leg))
+            de = scale * (float(self.speed_exponent) * a / v * leg_p + c * (after + f_leg))
             energy[:, w] = e
             grad += de / e[:, None]
         j = np.mean(10.0 * np.log10(energy / SECONDS_PER_HOUR), axis=1)
@@ -525,7 +531,10 @@ class SpeedProblem:
         """Exposure recomputed from scratch with :func:`voyage_exposure` on the resulting Voyage."""
         samples = sample_voyage(self.voyage(speeds_kn), self.substeps)
         wxy, wz = self.whales(samples.times_s)
-        return voyage_exposure(samples, self.ship_class, self.length_m, wxy, wz, self.field, self.weighting)
+        return voyage_exposure(
+            samples, self.ship_class, self.length_m, wxy, wz, self.field, self.weighting,
+            source_model=self.source.model,
+        )  # fmt: skip
 
     def remaining(
         self,
@@ -556,7 +565,7 @@ class SpeedProblem:
             self.ship_class, self.length_m, self.whales if whales is None else whales, self.field,
             weighting=self.weighting, substeps=self.substeps,
             distance_tolerance_m=self.distance_tolerance_m, grid_step_m=step,
-            start_time_s=float(time_s), chunk_pairs=self.chunk_pairs,
+            start_time_s=float(time_s), chunk_pairs=self.chunk_pairs, source_model=self.source.model,
         )  # fmt: skip
 
     def describe(self) -> str:

@@ -464,9 +464,9 @@ def _add_map(actions: argparse._SubParsersAction) -> None:  # type: ignore[type-
         description="Band TL or the ship's received level (broadband: JOMOPANS-ECHO band source levels "
         "minus TL, power-summed) on a regular UTM grid around a ship position at one receiver depth, "
         "drawn as filled contours over the coastline, the lane corridor and range rings. Land is "
-        "masked (grey); receivers deeper than the seabed sit on the seabed (or are masked with "
-        "--below-seabed mask); cells the TL table has no field for (behind land, beyond its radius) "
-        "are hatched.",
+        "masked (grey); in water shallower than the depth a receiver moves up to 1 m above the seabed, "
+        "as whales do (or is masked with --below-seabed mask); cells the TL table has no field for "
+        "(behind land, beyond its radius) are hatched.",
     )
     p.add_argument(
         "--source", type=COORDINATE, nargs=2, metavar=("LAT", "LON"), required=True, help="ship position"
@@ -501,7 +501,8 @@ def _add_map(actions: argparse._SubParsersAction) -> None:  # type: ignore[type-
         "--below-seabed",
         choices=("seabed", "mask"),
         default="seabed",
-        help="receivers deeper than the water: put them on the seabed (seabed) or mask them",
+        help="receivers in water shallower than the depth: move them up to 1 m above the seabed, "
+        "as whales are (seabed), or mask them",
     )
     p.add_argument(
         "--step-db",

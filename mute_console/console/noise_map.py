@@ -4,11 +4,14 @@ For the ship at one instant (its position and band source levels, dB re
 1 uPa m), :class:`NoiseMap` evaluates the received level at every cell of a
 square window centred on the ship, at one receiver depth (m), in one band or
 broadband: NL = SL - TL with the TL from any
-:class:`~mute_console.acoustics.tl_field.TransmissionLossField`. Cells on
-land, off the grid, where the sea is shallower than the receiver depth or where
-the field knows no propagation path (a table's radials stop at land: the
-island shadows of the Nx2D model) are NaN; :attr:`NoiseRaster.no_field` marks the
-last. The window snaps to whole cells, so consecutive maps line up.
+:class:`~mute_console.acoustics.tl_field.TransmissionLossField`, through
+:func:`~mute_console.planning.received_grid.received_level_grid` (the same
+numbers as ``mute tl map``). In water shallower than the receiver depth the
+receiver moves up as a whale would (to 1 m above the seabed). Cells on land,
+off the grid or where the field knows no propagation path (a table's radials
+stop at land: the island shadows of the Nx2D model) are NaN;
+:attr:`NoiseRaster.no_field` marks the last. The window snaps to whole cells,
+so consecutive maps line up.
 """
 
 from __future__ import annotations
@@ -19,11 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from mute_console.acoustics import metrics
-from mute_console.acoustics.tl_field import TransmissionLossField, no_field
+from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.console.levels import fit_scale_db
 from mute_console.data.bathymetry import BathymetryGrid
 from mute_console.errors import MuteError
+from mute_console.planning.received_grid import received_level_grid
 from mute_console.sim.state import ShipState
 
 BROADBAND = -1
@@ -39,7 +42,7 @@ class NoiseRaster:
     y_m: NDArray[np.float64]
     """Cell-centre northings (m), ascending, (ny,)."""
     level_db: NDArray[np.float64]
-    """(ny, nx); NaN where there is no receiver (land, off grid, too shallow) or no field."""
+    """(ny, nx); NaN where there is no receiver (land, off grid) or no field."""
     cell_m: float
     depth_m: float
     band: int
@@ -107,21 +110,11 @@ class NoiseMap:
         cx = round(ship.x_m / self.cell_m) * self.cell_m
         cy = round(ship.y_m / self.cell_m) * self.cell_m
         xs, ys = cx + self._offsets, cy + self._offsets
-        X, Y = np.meshgrid(xs, ys)
-        seabed = self.grid.depth_xy(X, Y)
-        ok = np.isfinite(seabed) & (seabed >= depth_m) & self.grid.is_water_xy(X, Y)
-        level = np.full(X.shape, np.nan)
-        silent: NDArray[np.bool_] | None = None
-        if ok.any():
-            rcv = np.column_stack([X[ok], Y[ok]])
-            tl = self.field.tl_db(np.array([ship.x_m, ship.y_m]), rcv, np.full(rcv.shape[0], depth_m))
-            rl = source[None, :] - tl
-            values = metrics.broadband_db(rl) if band == BROADBAND else rl[:, band]
-            cut = no_field(self.field, tl, None if band == BROADBAND else band)
-            level[ok] = np.where(cut, np.nan, values)
-            if cut.any():
-                silent = np.zeros(X.shape, dtype=bool)
-                silent[ok] = cut
+        rg = received_level_grid(self.grid, self.field, (ship.x_m, ship.y_m), xs, ys, depth_m, source)
+        which = None if band == BROADBAND else band
+        level = rg.level_db(which)
+        cut = rg.no_field(which)
+        silent = cut if cut.any() else None
         return NoiseRaster(
             x_m=xs, y_m=ys, level_db=level, cell_m=self.cell_m, depth_m=float(depth_m), band=int(band),
             label=self.band_labels[band + 1], t_s=float(ship.t_s), no_field=silent,

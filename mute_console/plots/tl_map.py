@@ -20,11 +20,13 @@ cell (``resolution_m`` apart, centred on the ship, inside the disc of
 * ``outside``: beyond the radius or off the bathymetry grid; not drawn.
 * ``land``: the bathymetry grid's cell is land (:meth:`Environment.is_water_xy`); drawn
   grey, with the GSHHG coastline on top.
-* ``shallow``: water shallower than the map depth, only with ``below_seabed="mask"``; drawn
-  pale blue. With the default ``below_seabed="seabed"`` such a receiver is placed *on the
-  seabed* (its depth is the cell's water depth, m) and the cell is ``valid``: a whale in
-  5 m of water hears what a receiver on the bottom there hears. The map-depth isobath is
-  drawn so the reader sees where this applies.
+* ``shallow``: water where the shallow-water rule moves the receiver up, only with
+  ``below_seabed="mask"``; drawn pale blue. With the default ``below_seabed="seabed"`` the
+  receiver stands where a whale would (the whales' rule,
+  :func:`~mute_console.whales.depth.depth_over_seabed`: 1 m above the seabed where that is
+  shallower than the map depth; :mod:`~mute_console.planning.received_grid`) and the cell is
+  ``valid``, so the map shows what the console overlay and the exposure computation use.
+  The map-depth isobath is drawn so the reader sees where this applies.
 * ``no_field``: the field answers its cap (the table surrogate's ``cap_db``: behind land
   along the table's radials, or beyond the table radius), i.e. no propagation path is
   known; drawn hatched, never contoured.
@@ -43,16 +45,17 @@ from numpy.typing import NDArray
 
 from mute_console.acoustics.bands import power_sum_db
 from mute_console.acoustics.source_levels import DEFAULT_MODEL, Ship, get_model, source_levels_of
-from mute_console.acoustics.tl_field import TransmissionLossField, no_field
+from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.data.environment import Environment
 from mute_console.data.geo import latlon_to_utm, utm_to_lonlat
 from mute_console.errors import MuteError
+from mute_console.planning.received_grid import received_level_grid
 
 QUANTITIES: tuple[str, ...] = ("tl", "rl")
 """``tl``: transmission loss (dB); ``rl``: received level (dB re 1 uPa)."""
 
 BELOW_SEABED_CHOICES: tuple[str, ...] = ("seabed", "mask")
-"""What a receiver deeper than the water gets: placed on the ``seabed``, or ``mask``-ed."""
+"""Shallow-water receivers: moved up to 1 m above the ``seabed`` (the whales' rule), or ``mask``-ed."""
 
 STATUS_VALID, STATUS_OUTSIDE, STATUS_LAND, STATUS_SHALLOW, STATUS_NO_FIELD = range(5)
 STATUS_NAMES: dict[int, str] = {
@@ -106,7 +109,7 @@ class TLMap:
     status: NDArray[np.int8]
     """Cell status (:data:`STATUS_NAMES`)."""
     seabed_depth_m: NDArray[np.float64]
-    """Water depth of the cell (m; 0 on land, NaN off the grid)."""
+    """Water depth at the cell centre (m, bilinear; 0 on land, NaN off the grid)."""
     receiver_depth_m: NDArray[np.float64]
     """Depth the receiver was computed at (m; NaN where not computed)."""
     radius_m: float
@@ -120,8 +123,8 @@ class TLMap:
     """Ship source level (dB re 1 uPa m) of the band / broadband; None for a band TL map."""
     ship: Ship | None
     """The ship of a received-level or broadband map (None for a band TL map)."""
-    seabed_receivers: int
-    """Valid receivers placed on the seabed because the water is shallower than the map depth."""
+    moved_receivers: int
+    """Valid receivers the shallow-water rule moved up (to 1 m above the seabed)."""
     table_source_xy: NDArray[np.float64] | None = None
     """UTM positions (n, 2) of the TL table's sources, for a table field."""
     notes: tuple[str, ...] = ()
@@ -199,7 +202,7 @@ class TLMap:
                 "radius_km": self.radius_m / 1000.0,
                 "cells": self.counts(),
                 "below_seabed": self.below_seabed,
-                "receivers_on_seabed": self.seabed_receivers,
+                "receivers_moved_up": self.moved_receivers,
             },
             "stats_db": self.stats(),
             "notes": list(self.notes),
@@ -316,54 +319,47 @@ def compute_tl_map(
                 f"({zmin:g}-{zmax:g} m): the table answers its {edge:g} m TL"
             )
 
-    # ------------------------------------------------------------ receiver grid
+    # ------------------------------------------------------------ receivers and the field
     offsets = np.arange(-n_half, n_half + 1) * float(resolution_m)
     x_m, y_m = sx + offsets, sy + offsets
     X, Y = np.meshgrid(x_m, y_m)
     g = env.grid
-    iy, ix, on_grid = g.cell_index(X, Y)
+    _, _, on_grid = g.cell_index(X, Y)
     inside = on_grid & (np.hypot(X - sx, Y - sy) <= radius_m + 1e-6)
-    water = inside & ~g.land[iy, ix]
-    seabed = np.where(on_grid, g.depth[iy, ix].astype(float), np.nan)
-    seabed = np.where(on_grid & g.land[iy, ix], 0.0, seabed)
-    status = np.full(X.shape, STATUS_OUTSIDE, np.int8)
-    status[inside & ~water] = STATUS_LAND
-    shallow = water & (seabed < depth_m)
-    compute = water & ~shallow if below_seabed == "mask" else water
-    status[water & shallow & ~compute] = STATUS_SHALLOW
-    z = np.where(compute, np.minimum(depth_m, seabed), np.nan)
-
-    # ------------------------------------------------------------- the field
-    rcv = np.column_stack([X[compute], Y[compute]])
-    tl = np.asarray(field.tl_db(source_xy, rcv, z[compute]), float)  # (n, n_band), one call
-    silent = no_field(field, tl, position)
     nominal = np.asarray(field.bands.nominal_hz, float)
     source_level: float | None = None
     sl = np.zeros(nominal.size)
     if ship is not None and need_ship:
         levels = source_levels_of(ship, field.bands, source_model)
         sl = np.asarray(levels.band_levels_db(ship.speed_kn), float)
+    rg = received_level_grid(g, field, source_xy, x_m, y_m, depth_m, sl if need_ship else None, within=inside)
+    seabed = rg.seabed_m
+    status = np.full(X.shape, STATUS_OUTSIDE, np.int8)
+    status[inside & ~np.asarray(g.is_water_xy(X, Y))] = STATUS_LAND
+    moved = rg.moved
+    shown = rg.water & ~moved if below_seabed == "mask" else rg.water
+    status[moved & ~shown] = STATUS_SHALLOW
+    z = np.where(shown, rg.receiver_depth_m, np.nan)
+
     if position is not None:
         if quantity == "tl":
-            values = tl[:, position]
+            values = rg.tl_db[:, position]
         else:
             source_level = float(sl[position])
-            values = source_level - tl[:, position]
+            values = rg.received_db(position)
         bands_used = nominal[position : position + 1]
     else:
-        rl = power_sum_db(sl[None, :] - tl, axis=-1)
+        rl = rg.received_db(None)
         source_level = float(power_sum_db(sl))
         values = rl if quantity == "rl" else source_level - rl
         bands_used = nominal
-    value = np.full(X.shape, np.nan)
-    cells = np.flatnonzero(compute.reshape(-1))
-    ok = ~silent & np.isfinite(values)
-    value.reshape(-1)[cells[ok]] = values[ok]
-    st = status.reshape(-1)
-    st[cells[ok]] = STATUS_VALID
-    st[cells[~ok]] = STATUS_NO_FIELD
+    value = rg.to_grid(values)
+    ok = shown & ~rg.no_field(position) & np.isfinite(value)
+    value[~ok] = np.nan
+    status[ok] = STATUS_VALID
+    status[shown & ~ok] = STATUS_NO_FIELD
     lon, lat = utm_to_lonlat(X, Y)
-    on_seabed = int(np.count_nonzero((status == STATUS_VALID) & shallow))
+    n_moved = int(np.count_nonzero((status == STATUS_VALID) & moved))
     return TLMap(
         source_lat=float(source_lat),
         source_lon=float(source_lon),
@@ -386,7 +382,7 @@ def compute_tl_map(
         bands_hz=bands_used,
         source_level_db=source_level,
         ship=ship if need_ship else None,
-        seabed_receivers=on_seabed,
+        moved_receivers=n_moved,
         table_source_xy=table_xy,
         notes=tuple(notes),
         source_model=source_model,
@@ -576,7 +572,9 @@ def render_tl_map(
     if has_shallow:
         entries.append((Patch(fc="#cfe0ea", ec="none"), f"water shallower than {m.depth_m:g} m (masked)"))
     if has_isobath:
-        what = "shallower: receiver on the seabed" if m.below_seabed == "seabed" else "shallower: masked"
+        what = (
+            "shallower: receiver 1 m above the seabed" if m.below_seabed == "seabed" else "shallower: masked"
+        )
         entries.append(
             (Line2D([], [], color="#1f4e79", lw=0.8, ls="--"), f"{m.depth_m:g} m isobath ({what})")
         )

@@ -34,7 +34,7 @@ from mute_console.data.geo import latlon_to_utm
 from mute_console.errors import MuteError
 from mute_console.scenario import Scenario
 from mute_console.sim.state import WhaleDetection
-from mute_console.whales.depth import SRKW_DEPTH, clip_depth
+from mute_console.whales.depth import depth_over_seabed
 from mute_console.whales.habitat import Habitat
 from mute_console.whales.motion import (
     LinearMotion,
@@ -115,8 +115,7 @@ class MotionStepper:
         pref = self.preferred_depth_m
         if self.habitat is None:
             return pref.copy()
-        seabed = self.habitat.seabed_m(self.xy_m[:, 0], self.xy_m[:, 1])
-        return clip_depth(pref, seabed, min_depth_m=np.minimum(pref, SRKW_DEPTH.min_depth_m))
+        return depth_over_seabed(pref, self.habitat.seabed_m(self.xy_m[:, 0], self.xy_m[:, 1]))
 
     def move_whale(self, i: int, xy_m: ArrayLike, depth_m: float) -> None:
         """Put whale ``i`` at ``xy_m`` (m) with preferred depth ``depth_m`` (m) (a detection)."""
@@ -231,7 +230,7 @@ class WhaleAgent:
         extra_depth = self._extra_depth
         if self._extra_ids:
             seabed = self.habitat.seabed_m(self._extra_xy[:, 0], self._extra_xy[:, 1])
-            extra_depth = clip_depth(extra_depth, seabed, min_depth_m=np.minimum(extra_depth, 1.0))
+            extra_depth = depth_over_seabed(extra_depth, seabed)
         return (
             np.vstack([self.stepper.xy_m, self._extra_xy]),
             np.concatenate([self.stepper.depth_m(), extra_depth]),

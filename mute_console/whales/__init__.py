@@ -11,7 +11,13 @@
 """
 
 from mute_console.whales.density import DEFAULT_BANDWIDTHS_M, WhaleDensity, fit_whale_density
-from mute_console.whales.depth import DEFAULT_MAX_DEPTH_M, SRKW_DEPTH, DepthModel, clip_depth
+from mute_console.whales.depth import (
+    DEFAULT_MAX_DEPTH_M,
+    SRKW_DEPTH,
+    DepthModel,
+    clip_depth,
+    depth_over_seabed,
+)
 from mute_console.whales.habitat import Habitat
 from mute_console.whales.motion import (
     MOTION_NAMES,
@@ -51,6 +57,7 @@ __all__ = [
     "WhaleStates",
     "WhaleTracks",
     "clip_depth",
+    "depth_over_seabed",
     "fit_whale_density",
     "fixed_whales",
     "habitat_for",

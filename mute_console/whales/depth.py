@@ -134,3 +134,16 @@ def clip_depth(
         d = np.minimum(d, float(max_depth_m))
     floor_ = np.nan_to_num(np.asarray(seabed_m, dtype=float), nan=np.inf) - bottom_clearance_m
     return np.maximum(np.minimum(d, floor_), min_depth_m)
+
+
+def depth_over_seabed(preferred_m: ArrayLike, seabed_m: ArrayLike) -> NDArray[np.float64]:
+    """Where a whale (or a receiver standing for one) at ``preferred_m`` (m) is, over ``seabed_m`` (m).
+
+    The shallow-water rule of the whole project: the preferred depth, moved up
+    where the local seabed is shallower, to ``BOTTOM_CLEARANCE_M`` (1 m) above
+    it, but no shallower than 1 m (:data:`SRKW_DEPTH` minimum) unless the
+    preferred depth is: ``max(min(z, seabed - 1 m), min(z, 1 m))``. A NaN
+    seabed (off the grid) leaves the depth as it is.
+    """
+    pref = np.asarray(preferred_m, dtype=float)
+    return clip_depth(pref, seabed_m, min_depth_m=np.minimum(pref, SRKW_DEPTH.min_depth_m))

@@ -29,7 +29,7 @@ cross land. For OU the mean velocity ``mu`` is transformed with the velocity.
 
 Depth: each whale keeps its preferred depth (from placement) except where the
 local seabed is shallower: depth(t) = min(preferred, seabed(t) - 1 m), at
-least 1 m (:func:`~mute_console.whales.depth.clip_depth`).
+least 1 m (:func:`~mute_console.whales.depth.depth_over_seabed`).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from scipy.special import ndtr, ndtri
 
 from mute_console.data.geo import utm_to_latlon
 from mute_console.errors import MuteError
-from mute_console.whales.depth import SRKW_DEPTH, clip_depth
+from mute_console.whales.depth import depth_over_seabed
 from mute_console.whales.habitat import Habitat
 
 MOTION_NAMES: tuple[str, ...] = ("static", "linear", "ou")
@@ -406,9 +406,7 @@ def simulate_tracks(
     else:
         xy[:] = p[:, None, :]
     if habitat is not None:
-        seabed = habitat.seabed_m(xy[..., 0], xy[..., 1])
-        floor_ = np.minimum(pref, SRKW_DEPTH.min_depth_m)[:, None]  # keep user depths under 1 m
-        depth = clip_depth(pref[:, None], seabed, min_depth_m=floor_)
+        depth = depth_over_seabed(pref[:, None], habitat.seabed_m(xy[..., 0], xy[..., 1]))
     else:
         depth = np.repeat(pref[:, None], nt, axis=1)
     return WhaleTracks(

@@ -23,8 +23,10 @@ from mute_console.plots.tl_map import (
     STATUS_OUTSIDE,
     STATUS_SHALLOW,
     STATUS_VALID,
+    band_position,
     compute_tl_map,
 )
+from mute_console.whales.depth import depth_over_seabed
 
 SHIP = Ship(ship_class="other", speed_kn=12.7, length_m=208.8)
 LAND_LL = ("49.2827", "-123.1207")  # downtown Vancouver
@@ -75,7 +77,8 @@ def test_analytic_map_values_and_masks(env: Environment, ship_ll: tuple[float, f
     assert np.all(np.isnan(m.value_db[m.status != STATUS_VALID]))
     # broadband RL of a valid cell = power sum of JE band SL - analytic TL at that receiver
     iy, ix = np.argwhere(m.status == STATUS_VALID)[7]
-    z = min(10.0, float(m.seabed_depth_m[iy, ix]))
+    z = float(m.receiver_depth_m[iy, ix])
+    assert z == float(depth_over_seabed(10.0, m.seabed_depth_m[iy, ix]))
     tl = field.tl_db(m.source_xy, np.array([m.x_m[ix], m.y_m[iy]]), z)
     sl = band_levels_db("other", 12.7, 208.8, field.bands)
     assert m.value_db[iy, ix] == pytest.approx(float(power_sum_db(sl - tl)), abs=1e-6)
@@ -86,16 +89,21 @@ def test_analytic_map_values_and_masks(env: Environment, ship_ll: tuple[float, f
     assert np.corrcoef(r[ok], m.value_db[ok])[0, 1] < -0.5
 
 
-def test_below_seabed_seabed_or_mask(env: Environment, ship_ll: tuple[float, float]) -> None:
+def test_shallow_receivers_follow_the_whales_rule_or_are_masked(
+    env: Environment, ship_ll: tuple[float, float]
+) -> None:
     field = AnalyticField()
     on = compute_tl_map(env, field, *ship_ll, 40.0, band_hz=1000.0, radius_m=3000.0)
-    shallow = (on.status == STATUS_VALID) & (on.seabed_depth_m < 40.0)
-    assert shallow.sum() > 10 and on.seabed_receivers == int(shallow.sum())
-    np.testing.assert_allclose(on.receiver_depth_m[shallow], on.seabed_depth_m[shallow])
+    valid = on.status == STATUS_VALID
+    seabed = on.seabed_depth_m
+    shallow = valid & (seabed < 41.0)  # less than 1 m of water below 40 m: the receiver moves up
+    assert shallow.sum() > 10 and on.moved_receivers == int(shallow.sum())
+    np.testing.assert_allclose(on.receiver_depth_m[shallow], np.maximum(seabed[shallow] - 1.0, 1.0))
+    np.testing.assert_array_equal(on.receiver_depth_m[valid & ~shallow], 40.0)
     masked = compute_tl_map(env, field, *ship_ll, 40.0, band_hz=1000.0, radius_m=3000.0, below_seabed="mask")
     assert np.array_equal(masked.status == STATUS_SHALLOW, shallow)
-    assert masked.seabed_receivers == 0 and np.all(np.isnan(masked.value_db[shallow]))
-    deep = (on.status == STATUS_VALID) & ~shallow
+    assert masked.moved_receivers == 0 and np.all(np.isnan(masked.value_db[shallow]))
+    deep = valid & ~shallow
     np.testing.assert_array_equal(masked.value_db[deep], on.value_db[deep])
     assert on.quantity == "tl" and on.ship is None and on.units == "dB"
 
@@ -109,7 +117,7 @@ def test_surrogate_map_matches_the_field(
     valid = np.argwhere(m.status == STATUS_VALID)
     assert valid.shape[0] > 20
     for iy, ix in valid[:: max(valid.shape[0] // 10, 1)]:
-        z = min(5.0, float(m.seabed_depth_m[iy, ix]))
+        z = float(m.receiver_depth_m[iy, ix])
         ref = surrogate.tl_db(m.source_xy, np.array([m.x_m[ix], m.y_m[iy]]), z)[0]
         assert m.value_db[iy, ix] == pytest.approx(float(ref), abs=1e-6)
     # cells where the table has no field (behind land along its radials) are never contoured
@@ -141,6 +149,42 @@ def test_console_noise_map_masks_no_field_cells(
     assert lo > float(power_sum_db(sl)) - surrogate.cap_db + 20.0
     m = compute_tl_map(env, surrogate, *ship_ll, 5.0, ship=SHIP, radius_m=3000.0, resolution_m=250.0)
     assert int(np.count_nonzero(m.status == STATUS_NO_FIELD)) > 0
+
+
+@pytest.mark.parametrize("which", ["analytic", "table"])
+def test_console_overlay_and_tl_map_give_the_same_numbers(
+    env: Environment, small_tl_table_path: Path, ship_ll: tuple[float, float], which: str
+) -> None:
+    """One received-level grid behind both: same levels, same NaN cells, shallow water included."""
+    from mute_console.console.noise_map import BROADBAND, NoiseMap
+    from mute_console.data.geo import latlon_to_utm
+    from mute_console.sim.state import ShipState
+
+    field = AnalyticField() if which == "analytic" else surrogate_from_file(small_tl_table_path)
+    cell, depth = 250.0, 20.0
+    x, y = (round(float(v) / cell) * cell for v in latlon_to_utm(*ship_ll))  # on the overlay's cell grid
+    lat, lon = (float(v) for v in utm_to_latlon(x, y))
+    sl = np.asarray(band_levels_db(SHIP.ship_class, SHIP.speed_kn, SHIP.length_m, field.bands), float)
+    ship = ShipState(
+        t_s=0.0, x_m=x, y_m=y, lat=lat, lon=lon, heading_deg=0.0, speed_kn=SHIP.speed_kn,
+        source_band_db=sl, source_level_db=float(power_sum_db(sl)),
+    )  # fmt: skip
+    for band, band_hz in ((BROADBAND, None), (band_position(field, 1000.0), 1000.0)):
+        overlay = NoiseMap(env.grid, field, half_width_m=3000.0, cell_m=cell).received(ship, depth, band)
+        m = compute_tl_map(
+            env, field, lat, lon, depth, band_hz=band_hz, quantity="rl", ship=SHIP, radius_m=3000.0,
+            resolution_m=cell,
+        )  # fmt: skip
+        np.testing.assert_allclose(overlay.x_m, m.x_m, atol=1e-6)
+        np.testing.assert_allclose(overlay.y_m, m.y_m, atol=1e-6)
+        # the map's receivers sit within 1e-9 m of the overlay's; leave out the cells whose centre is
+        # on a bathymetry cell edge, where that is enough to change which grid cell they fall in
+        g = env.grid
+        fx = np.abs(((m.x_m - g.x[0]) / g.spacing_m) % 1.0 - 0.5) > 1e-6
+        fy = np.abs(((m.y_m - g.y[0]) / g.spacing_m) % 1.0 - 0.5) > 1e-6
+        compare = (m.status != STATUS_OUTSIDE) & fy[:, None] & fx[None, :]
+        assert compare.sum() > 100 and int(np.count_nonzero(compare & (m.receiver_depth_m < depth))) > 10
+        np.testing.assert_allclose(overlay.level_db[compare], m.value_db[compare], rtol=0, atol=1e-6)
 
 
 def test_cli_png_and_json(

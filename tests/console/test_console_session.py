@@ -146,8 +146,10 @@ def test_noise_map_follows_the_ship(session: ConsoleSession, env, field) -> None
     assert r.level_db.shape == (21, 21)
     assert r.centre_xy_m == pytest.approx((round(ship.x_m, -3), round(ship.y_m, -3)))
     X, Y = np.meshgrid(r.x_m, r.y_m)
-    water = env.grid.is_water_xy(X, Y) & (env.grid.depth_xy(X, Y) >= 10.0)
+    seabed = env.grid.depth_xy(X, Y)
+    water = env.grid.is_water_xy(X, Y) & np.isfinite(seabed)
     assert np.isfinite(r.level_db[water]).all() and np.isnan(r.level_db[~water]).all()
+    assert np.isfinite(r.level_db[water & (seabed < 10.0)]).any()  # shallow water: receivers moved up
     d = np.hypot(X - ship.x_m, Y - ship.y_m)
     ok = np.isfinite(r.level_db)
     # louder near the ship than far from it, never above the source level

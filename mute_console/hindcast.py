@@ -46,7 +46,7 @@ from mute_console.acoustics.source_levels import M_PER_FT, Ship, get_model, je_c
 from mute_console.acoustics.source_levels.ais_classes import ais_type_needs
 from mute_console.acoustics.source_levels.jomopans_echo import REFERENCE_LENGTH_FT
 from mute_console.acoustics.tl_field import TransmissionLossField, no_field
-from mute_console.data.geo import KNOT_M_S, lonlat_to_utm
+from mute_console.data.geo import KNOT_M_S, lonlat_to_utm, segment_lengths_m
 from mute_console.errors import MuteError
 from mute_console.planning.ais import AisFixes, AisFleet, VesselStatic, clean_track, find_gaps
 
@@ -314,7 +314,7 @@ def sample_track(track: AisFixes, step_s: float, max_gap_s: float) -> _Samples:
     t = track.time_s
     xy = track.xy_m
     dt_fix = np.diff(t)
-    seg_len = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    seg_len = segment_lengths_m(xy)
     implied = seg_len / np.maximum(dt_fix, 1e-9) / KNOT_M_S
     sog = track.sog_kn.copy()
     # a fix without speed over ground takes the speed implied by its neighbours

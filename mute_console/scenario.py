@@ -77,7 +77,10 @@ class Ship(_Model):
 
     @property
     def length_m(self) -> float:
-        return self.length_ft * 0.3048
+        """Length overall (m)."""
+        from mute_console.acoustics.source_levels.ship import M_PER_FT
+
+        return self.length_ft * M_PER_FT
 
     @property
     def je_class(self) -> str:

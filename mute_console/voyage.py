@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from mute_console.data.geo import KNOT_M_S as KN_M_S
 from mute_console.data.geo import METRES_PER_NM as NM_M
+from mute_console.data.geo import polyline_length_m
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,7 @@ class Voyage:
     @property
     def track_length_nm(self) -> float:
         """Length of the polyline through the leg boundary positions (NM)."""
-        return float(np.sum(np.linalg.norm(np.diff(self.xy_m, axis=0), axis=1))) / NM_M
+        return polyline_length_m(self.xy_m) / NM_M
 
     def leg_midpoints_m(self) -> NDArray[np.float64]:
         """Mid-leg positions (m), shape (n, 2)."""

@@ -16,7 +16,7 @@ import viser
 from numpy.typing import NDArray
 
 from mute_console.data.bathymetry import BathymetryGrid
-from mute_console.data.geo import latlon_to_utm
+from mute_console.data.geo import METRES_PER_NM, latlon_to_utm
 from scene.frame import M_PER_UNIT, SceneFrame
 
 GRID_STEP_DEG = 0.5
@@ -103,7 +103,7 @@ class FurnitureLayer:
             "/map/furniture/scale_bar", np.asarray(bar, np.float32), ARROW_RGB, thickness=3.0,
             thickness_units="screen",
         )  # fmt: skip
-        nm = SCALE_BAR_M / 1852.0
+        nm = SCALE_BAR_M / METRES_PER_NM
         self.scale_label = server.scene.add_label(
             "/map/furniture/scale_label", f"{SCALE_BAR_M / M_PER_UNIT:g} km ({nm:.1f} NM)",
             position=tuple(ticks[1]), font_screen_scale=0.7, anchor="top-center",

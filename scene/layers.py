@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from mute_console.console.noise_map import NoiseMap
 from mute_console.console.session import ConsoleSession
-from mute_console.sim.state import ShipState, WhalesState
+from mute_console.sim.state import ShipState, WhalesState, whale_trails
 from scene.bathymetry import BathymetryLayer
 from scene.camera import CameraControl
 from scene.frame import SceneFrame
@@ -144,13 +144,7 @@ class SceneLayers:
             self._history.append(whales)
             self._history = self._history[-LIVE_TRAIL_SAMPLES:]
             history = list(self._history)
-        out = np.full((whales.n, len(history), 2), np.nan)
-        for k, w in enumerate(history):
-            index = {wid: i for i, wid in enumerate(w.ids)}
-            for r, wid in enumerate(whales.ids):
-                if wid in index:
-                    out[r, k] = w.xy_m[index[wid]]
-        return out
+        return whale_trails(history, whales.ids)
 
     def _level_range(self, vmin: float, vmax: float, *_: Any) -> None:
         self.whales.set_range(vmin, vmax)

@@ -18,6 +18,7 @@ import numpy as np
 from mute_console.cli._args import int_in
 from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
 from mute_console.paths import SCENARIOS_DIR
+from mute_console.whales.ids import whale_id
 
 MAX_EXPOSURE_SAMPLES = 2_000_000
 """Most (whale, time) exposure samples one run computes: whales x legs x ``--substeps``."""
@@ -102,7 +103,7 @@ def _run(args: argparse.Namespace) -> int:
         },
         "whales": [
             {
-                "id": f"W{w + 1}",
+                "id": whale_id(w),
                 "start": {"lat": float(start_lat[w]), "lon": float(start_lon[w])},
                 "closest_approach_km": float(closest_km[w]),
                 "max_spl_db": float(exposure.received_db[w].max()),

@@ -19,6 +19,7 @@ from typing import Any
 from mute_console.cli._args import float_in, positive
 from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
 from mute_console.outputs import check_output_file
+from mute_console.whales.ids import by_whale_id
 
 MAX_STEPS = 100_000
 """Most simulation steps one run may take (``--step-s`` against the scenario's ETA)."""
@@ -119,9 +120,7 @@ def _simulate(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     if args.plan is not None:
         plan, doc = load_plan(args.plan, scenario, env, field)
-        predicted = planned_sel_db(doc) or {
-            f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)
-        }
+        predicted = planned_sel_db(doc) or by_whale_id(plan.optimal_exposure.sel_db)
         plan_source = str(args.plan)
         made_with = doc.get("propagation")
         if made_with is not None and made_with != field.name:
@@ -130,7 +129,7 @@ def _simulate(args: argparse.Namespace) -> int:
                 f"simulating with {field.name!r}"
             )
         else:
-            here = {f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)}
+            here = by_whale_id(plan.optimal_exposure.sel_db)
             off = [abs(here[k] - v) for k, v in predicted.items() if k in here]
             if len(off) != len(here) or (off and max(off) > 0.01):
                 warn(
@@ -139,7 +138,7 @@ def _simulate(args: argparse.Namespace) -> int:
                 )
     else:
         plan = plan_scenario(scenario, env, field, args.optimizer, progress=not args.no_progress)
-        predicted = {f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)}
+        predicted = by_whale_id(plan.optimal_exposure.sel_db)
         plan_source = f"planned now ({plan.speed.method})"
     plan_s = time.perf_counter() - t0
 

@@ -22,6 +22,7 @@ from mute_console.console.levels import level_text
 from mute_console.errors import MuteError
 from mute_console.planning.plan import Plan
 from mute_console.voyage import Voyage
+from mute_console.whales.ids import whale_id
 
 SPEED_STEP_KN = 0.05
 """Speed differences below this (kn) between legs are not counted as a speed change."""
@@ -164,7 +165,7 @@ class PlanHistory:
         for w in range(n_whales):
             rows.append(
                 (
-                    f"W{w + 1} SEL (dB re 1 uPa² h)",
+                    f"{whale_id(w)} SEL (dB re 1 uPa² h)",
                     [level_text(f.sel_db[w], 2) if w < len(f.sel_db) else "-" for f in cols],
                 )
             )

@@ -20,6 +20,7 @@ from mute_console.acoustics import metrics
 from mute_console.console.levels import heard, level_text
 from mute_console.planning.plan import Plan
 from mute_console.sim.replay import Recording
+from mute_console.whales.ids import whale_ids
 
 Which = Literal["optimal", "baseline"]
 
@@ -115,7 +116,7 @@ def series_from_plan(plan: Plan, which: Which = "optimal") -> ResultSeries:
     if tb.shape != to.shape or not np.allclose(tb, to):
         vo = np.interp(tb, to, vo)
     exposure = plan.optimal_exposure if which == "optimal" else plan.baseline_exposure
-    ids = tuple(f"W{i + 1}" for i in range(exposure.sel_db.size))
+    ids = whale_ids(exposure.sel_db.size)
     rows = [JsRow("J_s", plan.baseline_exposure.j_s_db, plan.optimal_exposure.j_s_db)]
     rows += [
         JsRow(w, float(sb), float(so))

@@ -43,10 +43,11 @@ from mute_console.console.replay_source import RecordedVoyage
 from mute_console.console.series import ResultSeries, Which, series_from_plan, series_from_recording
 from mute_console.console.what_if_input import FIELD_WORDS
 from mute_console.data.environment import Environment, load_environment
+from mute_console.data.geo import KNOT_M_S, segment_lengths_m
 from mute_console.errors import MuteError
 from mute_console.planning.plan import Plan
 from mute_console.scenario import Scenario, load_scenario, parse_scenario
-from mute_console.sim.state import ReplanStatus, ShipState, TwinState, WhalesState
+from mute_console.sim.state import ReplanStatus, ShipState, TwinState, WhalesState, whale_trails
 
 log = logging.getLogger(__name__)
 
@@ -391,14 +392,7 @@ class ConsoleSession:
             return None
         times = np.linspace(max(t_s - span_s, voyage.t_start_s), t_s, n)
         states = [voyage.at(float(t))[1] for t in times]
-        ids = states[-1].ids
-        out = np.full((len(ids), n, 2), np.nan)
-        for k, w in enumerate(states):
-            index = {wid: i for i, wid in enumerate(w.ids)}
-            for r, wid in enumerate(ids):
-                if wid in index:
-                    out[r, k] = w.xy_m[index[wid]]
-        return out
+        return whale_trails(states, states[-1].ids)
 
     # -------------------------------------------------------------- views
     def results(self) -> ResultSeries | None:
@@ -418,9 +412,9 @@ class ConsoleSession:
             lines = [RouteLine("recorded", xy, 0.5 * (v[:-1] + v[1:]) if v.size > 1 else v[:0])]
             if rec.routes:
                 _, rt, rxy = rec.routes[-1]
-                dist = np.linalg.norm(np.diff(rxy, axis=0), axis=1)
                 dt = np.diff(rt)
-                speed = np.where(dt > 0, dist / np.where(dt > 0, dt, 1.0) / 0.514444, np.nan)
+                knots = segment_lengths_m(rxy) / np.where(dt > 0, dt, 1.0) / KNOT_M_S
+                speed = np.where(dt > 0, knots, np.nan)
                 lines.append(RouteLine("planned", rxy, speed))
             return lines
         plan = self.state.plan

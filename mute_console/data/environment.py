@@ -25,7 +25,7 @@ from mute_console.data.bathymetry import (
     load_grid,
 )
 from mute_console.data.coastline import Coastline, load_coastline
-from mute_console.data.geo import UTM10N_CRS, lonlat_to_utm
+from mute_console.data.geo import METRES_PER_NM, UTM10N_CRS, lonlat_to_utm
 from mute_console.data.lanes import DEFAULT_LANES, Centreline, LaneSettings, ShippingLanes, load_lanes
 from mute_console.data.sightings import Sightings, load_sightings
 from mute_console.data.ssp import SoundSpeedData, SoundSpeedProfile, load_sound_speed
@@ -161,8 +161,8 @@ class Environment:
                 "legs": [
                     {
                         "name": leg.name,
-                        "start_nm": leg.start_m / 1852.0,
-                        "end_nm": leg.end_m / 1852.0,
+                        "start_nm": leg.start_m / METRES_PER_NM,
+                        "end_nm": leg.end_m / METRES_PER_NM,
                         "completed": leg.completed,
                     }
                     for leg in self.lanes.legs

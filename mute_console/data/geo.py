@@ -1,4 +1,4 @@
-"""Coordinate reference systems and distance constants.
+"""Coordinate reference systems, distance constants and polyline lengths.
 
 All planar work (grids, lanes, distances) is done in UTM zone 10N (EPSG:32610,
 WGS84 datum), in metres. Geographic positions are WGS84 degrees, longitude
@@ -24,6 +24,22 @@ METRES_PER_NM = 1852.0
 
 KNOT_M_S = METRES_PER_NM / 3600.0
 """One knot (m/s)."""
+
+
+def segment_lengths_m(xy_m: ArrayLike) -> NDArray[np.float64]:
+    """Lengths (m) of the segments of a polyline ``xy_m`` (n, 2) (UTM m), shape (n - 1,)."""
+    d = np.diff(np.asarray(xy_m, dtype=float), axis=0)
+    return np.hypot(d[:, 0], d[:, 1])
+
+
+def polyline_length_m(xy_m: ArrayLike) -> float:
+    """Length (m) of a polyline ``xy_m`` (n, 2) (UTM m): the sum of its segment lengths."""
+    return float(np.sum(segment_lengths_m(xy_m)))
+
+
+def cumulative_length_m(xy_m: ArrayLike) -> NDArray[np.float64]:
+    """Along-line distance (m) of every vertex of a polyline ``xy_m`` (n, 2) (UTM m), from 0, shape (n,)."""
+    return np.concatenate([[0.0], np.cumsum(segment_lengths_m(xy_m))])
 
 
 def nm_to_m(nm: ArrayLike) -> NDArray[np.float64] | float:

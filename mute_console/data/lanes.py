@@ -44,7 +44,13 @@ from shapely.geometry.base import BaseGeometry
 
 from mute_console.data.bathymetry import BathymetryGrid
 from mute_console.data.coastline import Coastline, utm_geometry_to_ll
-from mute_console.data.geo import METRES_PER_NM, lonlat_to_utm, utm_to_lonlat
+from mute_console.data.geo import (
+    METRES_PER_NM,
+    cumulative_length_m,
+    lonlat_to_utm,
+    polyline_length_m,
+    utm_to_lonlat,
+)
 from mute_console.errors import MuteError
 from mute_console.paths import cache_dir, data_file
 
@@ -96,8 +102,7 @@ class Centreline:
         xy = np.asarray(coords, dtype=float)
         keep = np.concatenate([[True], np.any(np.abs(np.diff(xy, axis=0)) > 1e-6, axis=1)])
         self.xy: NDArray[np.float64] = xy[keep]
-        seg = np.hypot(*np.diff(self.xy, axis=0).T)
-        self.s: NDArray[np.float64] = np.concatenate([[0.0], np.cumsum(seg)])
+        self.s: NDArray[np.float64] = cumulative_length_m(self.xy)
         """Cumulative along-track distance (m) of each vertex."""
 
     @cached_property
@@ -678,8 +683,8 @@ def _offing_leg(lane_centre: Pts, offing_nm: float) -> Pts | None:
     end = lane_centre[-1]
     heading = end - lane_centre[-2]
     heading = heading / np.hypot(*heading)
-    n = max(2, int(np.ceil(offing_nm * 1852.0 / 500.0)) + 1)
-    steps = np.linspace(0.0, offing_nm * 1852.0, n)[1:]
+    n = max(2, int(np.ceil(offing_nm * METRES_PER_NM / 500.0)) + 1)
+    steps = np.linspace(0.0, offing_nm * METRES_PER_NM, n)[1:]
     return end + steps[:, None] * heading[None, :]
 
 
@@ -740,7 +745,7 @@ def build_lanes(
     prev: Pts | None = None
     for name, xy, done in legs_xy:
         pts = xy if prev is None else np.vstack([prev, xy])
-        seg = float(np.hypot(*np.diff(pts, axis=0).T).sum())
+        seg = polyline_length_m(pts)
         legs.append(RouteLeg(name, s_total, s_total + seg, done))
         s_total += seg
         coords.append(xy)

@@ -10,6 +10,7 @@ import numpy as np
 
 from mute_console.data.coastline import utm_geometry_to_ll
 from mute_console.data.environment import PAPER_WHALE_M1, Environment
+from mute_console.data.geo import METRES_PER_NM
 from mute_console.errors import MuteError
 
 log = logging.getLogger(__name__)
@@ -140,7 +141,7 @@ def render_map(env: Environment, out: Path, points: list[MapPoint] | None = None
     # outbound direction arrows every ~25 NM
     cl = env.centreline
     for s_nm in np.arange(12.5, cl.length_nm, 25.0):
-        la, lo = cl.latlon_at(np.array([s_nm, s_nm + 0.5]) * 1852.0)
+        la, lo = cl.latlon_at(np.array([s_nm, s_nm + 0.5]) * METRES_PER_NM)
         ax.annotate(
             "",
             xy=(lo[1], la[1]),

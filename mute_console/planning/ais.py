@@ -69,7 +69,14 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from mute_console.data.geo import KNOT_M_S, METRES_PER_NM, lonlat_to_utm, utm_to_latlon
+from mute_console.data.geo import (
+    KNOT_M_S,
+    METRES_PER_NM,
+    lonlat_to_utm,
+    polyline_length_m,
+    segment_lengths_m,
+    utm_to_latlon,
+)
 from mute_console.errors import MuteError
 from mute_console.voyage import Voyage
 
@@ -167,7 +174,7 @@ class AisFixes:
         """Length of the polyline through the fixes in their order (NM)."""
         if len(self) < 2:
             return 0.0
-        return float(np.sum(np.linalg.norm(np.diff(self.xy_m, axis=0), axis=1))) / METRES_PER_NM
+        return polyline_length_m(self.xy_m) / METRES_PER_NM
 
     @staticmethod
     def from_columns(
@@ -312,7 +319,7 @@ class AisBaseline:
     @property
     def track_length_nm(self) -> float:
         """Length of the route polyline through the cleaned fixes (NM)."""
-        return float(np.sum(np.linalg.norm(np.diff(self.route_xy_m, axis=0), axis=1))) / METRES_PER_NM
+        return polyline_length_m(self.route_xy_m) / METRES_PER_NM
 
     @property
     def departure_latlon(self) -> tuple[float, float]:
@@ -763,7 +770,7 @@ def _speed_outliers(
         idx = np.flatnonzero(~bad)
         if idx.size < 3:
             return bad
-        dist = np.linalg.norm(np.diff(xy[idx], axis=0), axis=1)
+        dist = segment_lengths_m(xy[idx])
         v = dist / np.maximum(np.diff(t[idx]), 1e-9) / KNOT_M_S
         fast = v > max_speed_kn
         if not fast.any():
@@ -834,7 +841,7 @@ def find_gaps(track: AisFixes, gap_s: float = DEFAULT_GAP_S) -> tuple[Gap, ...]:
     if len(track) < 2:
         return ()
     dt = np.diff(track.time_s)
-    dist = np.linalg.norm(np.diff(track.xy_m, axis=0), axis=1)
+    dist = segment_lengths_m(track.xy_m)
     t0 = track.time_s[0]
     return tuple(
         Gap(float(track.time_s[k] - t0), float(track.time_s[k + 1] - t0), float(dist[k]) / METRES_PER_NM)
@@ -872,7 +879,7 @@ def resample_track(
     xy = track.xy_m
     pos = np.column_stack([np.interp(times, t, xy[:, 0]), np.interp(times, t, xy[:, 1])])
     dt = np.diff(times)
-    speeds = np.linalg.norm(np.diff(pos, axis=0), axis=1) / dt / KNOT_M_S
+    speeds = segment_lengths_m(pos) / dt / KNOT_M_S
     return Voyage(
         times_s=times - t0,
         xy_m=pos,

@@ -158,10 +158,10 @@ def scenario_track_xy(scenario: Scenario, env: Environment) -> NDArray[np.float6
     dst = np.array(point_xy(scenario.voyage.destination.lat, scenario.voyage.destination.lon))
     s0 = float(cl.distance_along(dep[0], dep[1]))
     s1 = float(cl.distance_along(dst[0], dst[1]))
-    if s1 - s0 < 1852.0:
+    if s1 - s0 < NM_M:
         raise MuteError(
             "voyage.destination must lie downstream of voyage.departure along the outbound lane "
-            f"(found {s0 / 1852:.2f} NM -> {s1 / 1852:.2f} NM along the centreline)"
+            f"(found {s0 / NM_M:.2f} NM -> {s1 / NM_M:.2f} NM along the centreline)"
         )
     inner = cl.xy[(cl.s > s0) & (cl.s < s1)]
     start = np.column_stack(cl.point_at(s0))

@@ -40,14 +40,30 @@ class VoyageSamples:
     """Index of the leg each sample belongs to, shape (m,)."""
 
 
-def sample_voyage(voyage: Voyage, substeps: int = 10) -> VoyageSamples:
-    """Sample points at the centres of ``substeps`` equal sub-intervals of every leg."""
+def sample_fractions(substeps: int) -> NDArray[np.float64]:
+    """Where a leg's exposure samples sit, as fractions of the leg: ``(k + 1/2) / substeps``, (substeps,)."""
     if substeps < 1:
         raise ValueError("substeps must be >= 1")
-    frac = (np.arange(substeps) + 0.5) / substeps  # (k,)
+    return (np.arange(substeps) + 0.5) / substeps
+
+
+def sample_times_s(leg_start_s: ArrayLike, leg_duration_s: ArrayLike, substeps: int) -> NDArray[np.float64]:
+    """Exposure sample times (s): the centres of ``substeps`` equal sub-intervals of every leg.
+
+    ``leg_start_s`` (n_legs,) (s) and ``leg_duration_s`` (s, one value or (n_legs,));
+    the result is leg by leg, (n_legs * substeps,).
+    """
+    t0 = np.asarray(leg_start_s, dtype=float)
+    dt = np.broadcast_to(np.asarray(leg_duration_s, dtype=float), t0.shape)
+    return (t0[:, None] + dt[:, None] * sample_fractions(substeps)[None, :]).ravel()
+
+
+def sample_voyage(voyage: Voyage, substeps: int = 10) -> VoyageSamples:
+    """Sample points at the centres of ``substeps`` equal sub-intervals of every leg."""
+    frac = sample_fractions(substeps)  # (k,)
     t0, t1 = voyage.times_s[:-1], voyage.times_s[1:]
     p0, p1 = voyage.xy_m[:-1], voyage.xy_m[1:]
-    times = (t0[:, None] + (t1 - t0)[:, None] * frac[None, :]).ravel()
+    times = sample_times_s(t0, t1 - t0, substeps)
     xy = (p0[:, None, :] + (p1 - p0)[:, None, :] * frac[None, :, None]).reshape(-1, 2)
     dt = np.repeat(np.diff(voyage.times_s) / substeps, substeps)
     return VoyageSamples(

@@ -33,6 +33,7 @@ from mute_console.scenario import Scenario
 from mute_console.scenario_checks import check_against_environment
 from mute_console.voyage import Voyage
 from mute_console.whales import WhaleTracks, whales_for_scenario
+from mute_console.whales.ids import whale_id
 
 SUBSTEPS = 10
 """Exposure samples per leg, shared by the baseline assessment and the optimiser."""
@@ -78,7 +79,7 @@ class Plan:
             "optimal": side(self.optimal, self.optimal_exposure),
             "delta_j_s_db": self.delta_j_s_db,
             "per_whale_sel_db": {
-                f"W{w + 1}": {"baseline": float(b), "optimal": float(o)}
+                whale_id(w): {"baseline": float(b), "optimal": float(o)}
                 for w, (b, o) in enumerate(
                     zip(self.baseline_exposure.sel_db, self.optimal_exposure.sel_db, strict=True)
                 )

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from mute_console.data.environment import Environment
 from mute_console.planning.exposure import Exposure
 from mute_console.voyage import Voyage
+from mute_console.whales.ids import whale_id
 
 _STYLES = ("-", "--", ":", "-.")
 
@@ -80,7 +81,7 @@ def plot_voyages(
         ax_map.plot(track[:, 0], track[:, 1], color="#c0392b", lw=1)
         ax_map.plot(*track[0], "o", color="#c0392b", ms=5)
         ax_map.annotate(
-            f"W{w + 1}", track[0], fontsize=8, color="#c0392b", xytext=(3, 3), textcoords="offset points"
+            whale_id(w), track[0], fontsize=8, color="#c0392b", xytext=(3, 3), textcoords="offset points"
         )
     ax_map.set_xlim(bounds[0] / 1000, bounds[1] / 1000)
     ax_map.set_ylim(bounds[2] / 1000, bounds[3] / 1000)
@@ -101,7 +102,7 @@ def plot_voyages(
             gap = level < _NO_PATH_BELOW_DB  # the field's "no path" cap (island shadow): drawn as a gap
             silent |= bool(gap.any())
             ax_spl.plot(e.times_s / 3600, np.where(gap, np.nan, level), ls=_STYLES[k % 4], color=colours[w],
-                        lw=1, label=f"W{w + 1} {v.label}" if n_whale <= 3 else None)  # fmt: skip
+                        lw=1, label=f"{whale_id(w)} {v.label}" if n_whale <= 3 else None)  # fmt: skip
     if silent:
         ax_spl.set_title("gaps: no propagation path (the whale is in an island's shadow)", fontsize=8)
     ax_spl.set_xlabel("time since departure (h)")
@@ -114,7 +115,7 @@ def plot_voyages(
     idx = np.arange(n_whale)
     for k, (v, e) in enumerate(zip(voyages, exposures, strict=True)):
         ax_sel.bar(idx + k * width, e.sel_db, width, label=f"{v.label}: J_s {e.j_s_db:.2f} dB")
-    ax_sel.set_xticks(idx + width * (len(exposures) - 1) / 2, [f"W{w + 1}" for w in idx])
+    ax_sel.set_xticks(idx + width * (len(exposures) - 1) / 2, [whale_id(w) for w in idx])
     ax_sel.set_ylabel("SEL (dB re 1 uPa² h)")
     lo = min(float(e.sel_db.min()) for e in exposures)
     hi = max(float(e.sel_db.max()) for e in exposures)

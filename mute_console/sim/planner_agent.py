@@ -38,8 +38,9 @@ import shapely
 from numpy.typing import NDArray
 
 from mute_console.acoustics.tl_field import TransmissionLossField
+from mute_console.data.geo import cumulative_length_m, polyline_length_m
 from mute_console.errors import MuteError
-from mute_console.planning.exposure import sample_voyage
+from mute_console.planning.exposure import sample_times_s, sample_voyage
 from mute_console.planning.plan import SUBSTEPS, Plan, scenario_exposure
 from mute_console.planning.speed.dp import optimise_dp
 from mute_console.planning.speed.ga import GASpeedOptimiser
@@ -89,7 +90,7 @@ def remaining_route(route_xy_m: NDArray[np.float64], ship_xy_m: NDArray[np.float
     route = np.asarray(route_xy_m, dtype=float)
     ship = np.asarray(ship_xy_m, dtype=float).reshape(2)
     s = float(shapely.LineString(route).project(shapely.Point(*ship)))
-    cum = np.r_[0.0, np.cumsum(np.hypot(*np.diff(route, axis=0).T))]
+    cum = cumulative_length_m(route)
     after = route[cum > s + 1.0]
     if after.shape[0] == 0:
         raise MuteError("the ship is at the end of its route: nothing left to plan")
@@ -223,7 +224,7 @@ class PlannerAgent:
         legs = rest_s / leg_duration_s
         n = max(1, round(legs) if abs(legs - round(legs)) < 1e-6 else math.ceil(legs))
         route = remaining_route(self.plan.route.waypoints_xy_m, ship_xy_m)
-        length_m = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+        length_m = polyline_length_m(route)
         needed_kn = length_m / rest_s / KN_M_S
         if not c.speed_min_kn * (1 - 1e-9) <= needed_kn <= c.speed_max_kn * (1 + 1e-9):
             side = "above the maximum" if needed_kn > c.speed_max_kn else "below the minimum"
@@ -236,8 +237,9 @@ class PlannerAgent:
 
     def _forecast(self, t_s: float, c: Constraints, n_legs: int, whales: WhaleAgent) -> InterpolatedWhales:
         """The whales forecast at the new plan's exposure sample times (s), extended to the baseline's end."""
-        h = (c.eta_h * 3600.0 - t_s) / n_legs / SUBSTEPS
-        times = t_s + (np.arange(n_legs * SUBSTEPS) + 0.5) * h
+        dt = (c.eta_h * 3600.0 - t_s) / n_legs
+        times = sample_times_s(t_s + np.arange(n_legs) * dt, dt, SUBSTEPS)
+        h = dt / SUBSTEPS
         base_end = float(self.plan.baseline.times_s[-1])
         if base_end > times[-1] + h:
             times = np.r_[times, times[-1] + h * np.arange(1, math.ceil((base_end - times[-1]) / h) + 1)]

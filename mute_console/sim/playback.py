@@ -38,6 +38,7 @@ from mute_console.sim.meter import energy_to_sel_db
 from mute_console.sim.ship_agent import true_courses_deg
 from mute_console.sim.state import ShipState, WhalesState
 from mute_console.voyage import Voyage
+from mute_console.whales.ids import whale_ids
 from mute_console.whales.motion import WhaleTracks
 
 
@@ -122,7 +123,7 @@ class Playback:
         energy = 10.0 ** (exposure.received_db / 10.0) * samples.dt_s[None, :]  # (n_whale, m)
         cum = np.cumsum(energy, axis=1)
         names = tracks.info.get("ids")
-        ids = tuple(names) if names else tuple(f"W{i + 1}" for i in range(tracks.n_whales))
+        ids = tuple(names) if names else whale_ids(tracks.n_whales)
         return cls(
             which=which,
             voyage=voyage,

@@ -527,11 +527,11 @@ def _max_abs_diff(a: NDArray[np.float64], b: NDArray[np.float64], axis: int) -> 
 
 
 def _track_nm(xy: NDArray[np.float64]) -> float:
-    from mute_console.data.geo import METRES_PER_NM
+    from mute_console.data.geo import METRES_PER_NM, polyline_length_m
 
     if len(xy) < 2:
         return 0.0
-    return float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)) / METRES_PER_NM)
+    return polyline_length_m(xy) / METRES_PER_NM
 
 
 def _planned_sel(rec: Recording) -> dict[str, Any] | None:

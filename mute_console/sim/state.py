@@ -21,7 +21,7 @@ from __future__ import annotations
 import logging
 import math
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
@@ -112,6 +112,21 @@ class WhalesState:
     @property
     def n(self) -> int:
         return len(self.ids)
+
+
+def whale_trails(states: Sequence[WhalesState], ids: Sequence[str]) -> NDArray[np.float64]:
+    """Positions (UTM m) of the whales ``ids`` through ``states``, (len(ids), len(states), 2).
+
+    Whales are matched by id, so a whale that appears, disappears or changes
+    place in the list keeps its own row; NaN where a state has no such whale.
+    """
+    out = np.full((len(ids), len(states), 2), np.nan)
+    for k, w in enumerate(states):
+        index = {wid: i for i, wid in enumerate(w.ids)}
+        for r, wid in enumerate(ids):
+            if wid in index:
+                out[r, k] = w.xy_m[index[wid]]
+    return out
 
 
 @dataclass(frozen=True)

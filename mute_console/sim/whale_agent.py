@@ -36,6 +36,7 @@ from mute_console.scenario import Scenario
 from mute_console.sim.state import WhaleDetection
 from mute_console.whales.depth import depth_over_seabed
 from mute_console.whales.habitat import Habitat
+from mute_console.whales.ids import whale_ids
 from mute_console.whales.motion import (
     LinearMotion,
     MotionModel,
@@ -145,7 +146,7 @@ class WhaleAgent:
         self.model = motion_model(cfg.motion)
         self.stepper = MotionStepper(initial_whales(scenario, env), self.model, self.habitat, seed=cfg.seed)
         n = self.stepper.n
-        self.model_ids: list[str] = [f"W{i + 1}" for i in range(n)]
+        self.model_ids: list[str] = list(whale_ids(n))
         self._model_detected = [False] * n
         # whales added by detections
         self._extra_ids: list[str] = []

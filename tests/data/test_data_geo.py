@@ -38,3 +38,15 @@ def test_central_meridian_and_units() -> None:
     assert nm_to_m(1.0) == 1852.0
     assert m_to_nm(3704.0) == 2.0
     assert dm_to_deg(123, 30.0, "W") == -123.5
+
+
+def test_polyline_lengths() -> None:
+    from mute_console.data.geo import cumulative_length_m, polyline_length_m, segment_lengths_m
+
+    xy = np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 4.0], [3.0, 10.0]])
+    np.testing.assert_array_equal(segment_lengths_m(xy), [5.0, 0.0, 6.0])
+    np.testing.assert_array_equal(cumulative_length_m(xy), [0.0, 5.0, 5.0, 11.0])
+    assert polyline_length_m(xy) == 11.0 and polyline_length_m(xy[:1]) == 0.0
+    rng = np.random.default_rng(0)
+    track = np.cumsum(rng.normal(0.0, 500.0, (200, 2)), axis=0)
+    assert polyline_length_m(track) == float(np.sum(np.hypot(*np.diff(track, axis=0).T)))

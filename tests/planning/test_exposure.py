@@ -12,7 +12,7 @@ from mute_console.acoustics import metrics
 from mute_console.acoustics.bands import STANDARD_BANDS, BandSet
 from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
 from mute_console.acoustics.tl_field import AnalyticField, TransmissionLossField
-from mute_console.planning.exposure import sample_voyage, voyage_exposure
+from mute_console.planning.exposure import sample_fractions, sample_times_s, sample_voyage, voyage_exposure
 from mute_console.voyage import KN_M_S, Voyage
 
 
@@ -49,6 +49,15 @@ def test_sampling_covers_the_voyage() -> None:
     assert s.dt_s.sum() == pytest.approx(2 * 3600)
     assert s.times_s[0] == pytest.approx(2 * 3600 / 40 / 2)
     np.testing.assert_allclose(s.ship_xy_m[:, 0], 12.0 * KN_M_S * s.times_s)
+
+
+def test_one_sample_time_rule() -> None:
+    np.testing.assert_array_equal(sample_fractions(4), [0.125, 0.375, 0.625, 0.875])
+    t = sample_times_s([0.0, 100.0], [100.0, 50.0], 2)
+    np.testing.assert_array_equal(t, [25.0, 75.0, 112.5, 137.5])
+    np.testing.assert_array_equal(sample_times_s(np.arange(3) * 60.0, 60.0, 2), [15, 45, 75, 105, 135, 165])
+    with pytest.raises(ValueError, match="substeps"):
+        sample_fractions(0)
 
 
 def test_constant_received_level_gives_textbook_sel() -> None:

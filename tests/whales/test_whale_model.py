@@ -315,3 +315,26 @@ def test_cli_map_writes_png(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     assert main(argv) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert str(out) in capsys.readouterr().out
+
+
+def test_whale_ids_and_the_trail_of_each_whale_by_id() -> None:
+    from mute_console.sim.state import WhalesState, whale_trails
+    from mute_console.whales.ids import by_whale_id, whale_id, whale_ids
+
+    assert whale_id(0) == "W1" and whale_ids(3) == ("W1", "W2", "W3")
+    assert by_whale_id(np.array([100.5, 99.0])) == {"W1": 100.5, "W2": 99.0}
+
+    def state(t: float, ids: tuple[str, ...], xy: list[list[float]]) -> WhalesState:
+        n = len(ids)
+        z = np.zeros(n)
+        return WhalesState(
+            t_s=t, ids=ids, xy_m=np.array(xy, float), lat=z, lon=z, depth_m=z, received_db=z,
+            received_band_db=np.zeros((n, 1)), cumulative_sel_db=z,
+        )  # fmt: skip
+
+    states = [state(0.0, ("W1", "W2"), [[0, 0], [5, 5]]), state(60.0, ("W2", "W3"), [[6, 6], [9, 9]])]
+    trails = whale_trails(states, ("W1", "W2", "W3"))
+    assert trails.shape == (3, 2, 2)
+    np.testing.assert_array_equal(trails[1], [[5, 5], [6, 6]])
+    assert np.isnan(trails[0, 1]).all() and np.isnan(trails[2, 0]).all()
+    np.testing.assert_array_equal(trails[2, 1], [9, 9])

@@ -62,11 +62,12 @@ import shapely
 import shapely.ops
 from numpy.typing import ArrayLike, NDArray
 
+from mute_console.data.geo import METRES_PER_NM as NM_M
+from mute_console.data.geo import polyline_length_m, segment_lengths_m
 from mute_console.errors import MuteError
 from mute_console.planning.route.raster import CostRaster
 from mute_console.planning.route.region import AllowedRegion, RouteEnvironment
 
-NM_M = 1852.0
 DEFAULT_LENGTH_WEIGHT = 0.5
 """lambda: cost per metre of track on top of the exposure density r (dimensionless)."""
 DEFAULT_BATCHES = 2
@@ -134,7 +135,7 @@ class RoutePlan:
     @property
     def length_m(self) -> float:
         """Route length (m)."""
-        return float(np.sum(np.hypot(*np.diff(self.waypoints_xy_m, axis=0).T)))
+        return polyline_length_m(self.waypoints_xy_m)
 
     @property
     def length_nm(self) -> float:
@@ -632,7 +633,7 @@ def plan_route(
             )
         pieces.append(sol.path_xy)
     raw = np.vstack([pieces[0], *(p[1:] for p in pieces[1:])])
-    raw = raw[np.concatenate([[True], np.hypot(*np.diff(raw, axis=0).T) > 1e-6])]
+    raw = raw[np.concatenate([[True], segment_lengths_m(raw) > 1e-6])]
     raw[-1] = goal
     raw_cost = polyline_cost(raw, cost)
     xy = shortcut_path(raw, cost, region, resolution_m) if simplify else raw
@@ -643,7 +644,7 @@ def plan_route(
                 f"{xy[k + 1][1]:.0f}) UTM m leaves navigable water or the corridor (planner bug)"
             )
     exposure = cost_raster.path_integral(xy)
-    length_m = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
+    length_m = polyline_length_m(xy)
     return RoutePlan(
         waypoints_xy_m=xy,
         cost=length_weight * length_m + exposure,

@@ -46,6 +46,7 @@ from shapely.geometry.base import BaseGeometry
 from mute_console.acoustics.source_levels import DEFAULT_MODEL, ship_source_levels
 from mute_console.acoustics.tl_field import TransmissionLossField, received_power
 from mute_console.acoustics.weighting import weighting_db
+from mute_console.data.geo import polyline_length_m
 from mute_console.errors import MuteError
 
 DEFAULT_CELL_M = 400.0
@@ -164,8 +165,7 @@ class CostRaster:
     def path_cost(self, xy_m: ArrayLike, length_weight: float) -> float:
         """Route cost J = lambda * length + integral of r along the polyline (m)."""
         p = np.asarray(xy_m, dtype=float)
-        length = float(np.sum(np.hypot(*np.diff(p, axis=0).T)))
-        return length_weight * length + self.path_integral(p)
+        return length_weight * polyline_length_m(p) + self.path_integral(p)
 
 
 def _time_indices(n_times: int, max_times: int) -> NDArray[np.intp]:

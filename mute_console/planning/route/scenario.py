@@ -6,6 +6,7 @@ import numpy as np
 
 from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.data.environment import Environment, point_xy
+from mute_console.data.geo import METRES_PER_NM, polyline_length_m
 from mute_console.planning.baseline import scenario_track_xy
 from mute_console.planning.route.bitstar import DEFAULT_LENGTH_WEIGHT, RoutePlan, plan_route
 from mute_console.planning.route.raster import DEFAULT_CELL_M, CostRaster, exposure_cost_raster
@@ -30,7 +31,7 @@ def cost_raster_for_scenario(
 ) -> CostRaster:
     """The exposure density raster over the lane corridor for ``scenario``'s ship at its nominal speed."""
     track = scenario_track_xy(scenario, env)
-    length_nm = float(np.sum(np.hypot(*np.diff(track, axis=0).T))) / 1852.0
+    length_nm = polyline_length_m(track) / METRES_PER_NM
     return exposure_cost_raster(
         env.corridor,
         field,
@@ -69,7 +70,7 @@ def route_for_scenario(
     if scenario.voyage.route == "fixed":
         track = scenario_track_xy(scenario, env)
         exposure = raster.path_integral(track)
-        length = float(np.sum(np.hypot(*np.diff(track, axis=0).T)))
+        length = polyline_length_m(track)
         return RoutePlan(
             waypoints_xy_m=track,
             cost=length_weight * length + exposure,

@@ -9,6 +9,7 @@ from numpy.typing import ArrayLike
 
 from mute_console.acoustics.tl_field import AnalyticField, TransmissionLossField
 from mute_console.errors import MuteError
+from mute_console.planning.exposure import sample_times_s
 from mute_console.planning.speed.dp import DPSettings, optimise_dp
 from mute_console.planning.speed.ga import GASettings, optimise_ga
 from mute_console.planning.speed.problem import DEFAULT_GRID_STEP_M, SpeedProblem
@@ -76,8 +77,7 @@ def speed_problem_for_scenario(
         from mute_console.whales import whales_for_scenario
 
         dt = scenario.leg_duration_s
-        frac = (np.arange(substeps) + 0.5) / substeps
-        times = (np.arange(scenario.voyage.n_legs)[:, None] * dt + frac[None, :] * dt).ravel()
+        times = sample_times_s(np.arange(scenario.voyage.n_legs) * dt, dt, substeps)
         whales = whales_for_scenario(scenario, env, times)
     return SpeedProblem(
         route, scenario.voyage.eta_h, scenario.voyage.n_legs, ship.speed_min_kn, ship.speed_max_kn,

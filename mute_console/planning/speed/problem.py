@@ -47,8 +47,15 @@ from numpy.typing import ArrayLike, NDArray
 from mute_console.acoustics.source_levels import DEFAULT_MODEL, ship_source_levels
 from mute_console.acoustics.tl_field import TransmissionLossField, received_power
 from mute_console.acoustics.weighting import weighting_db
+from mute_console.data.geo import cumulative_length_m, segment_lengths_m
 from mute_console.errors import MuteError
-from mute_console.planning.exposure import Exposure, sample_voyage, voyage_exposure
+from mute_console.planning.exposure import (
+    Exposure,
+    sample_fractions,
+    sample_times_s,
+    sample_voyage,
+    voyage_exposure,
+)
 from mute_console.planning.speed.kernel import population_energy
 from mute_console.planning.speed.whales import WhaleSource, as_whale_source
 from mute_console.voyage import KN_M_S, NM_M, Voyage
@@ -75,10 +82,8 @@ class Route:
         xy = np.asarray(xy_m, dtype=float)
         if xy.ndim != 2 or xy.shape[1] != 2 or xy.shape[0] < 2 or not np.all(np.isfinite(xy)):
             raise MuteError("route must be a finite (n >= 2, 2) polyline of UTM positions (m)")
-        seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
-        keep = np.r_[True, seg > 1e-9]
-        xy = xy[keep]
-        cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]
+        xy = xy[np.r_[True, segment_lengths_m(xy) > 1e-9]]
+        cum = cumulative_length_m(xy)
         if xy.shape[0] < 2 or cum[-1] <= 0:
             raise MuteError("route has zero length")
         return cls(xy, cum)
@@ -229,9 +234,9 @@ class SpeedProblem:
         self.mean_speed_kn = needed_kn
         self.v_ref_kn = self.source.reference_speed_kn
         self.speed_exponent = self.source.speed_exponent
-        self.frac = (np.arange(self.substeps) + 0.5) / self.substeps
-        leg_t = np.arange(self.n_legs)[:, None] * self.dt_s + self.frac[None, :] * self.dt_s
-        self.sample_times_s = self.start_time_s + leg_t.ravel()
+        self.frac = sample_fractions(self.substeps)
+        leg_t = sample_times_s(np.arange(self.n_legs) * self.dt_s, self.dt_s, self.substeps)
+        self.sample_times_s = self.start_time_s + leg_t
         """Absolute exposure sample times (s), (n_legs * substeps,)."""
 
         n_grid = max(1, math.ceil(length / grid_step_m - 1e-9))

@@ -14,9 +14,11 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from mute_console.errors import MuteError
 
@@ -29,6 +31,25 @@ SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 def _reason(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
+
+
+def save_figure(fig: Any, out: str | Path, what: str = "figure", **savefig: Any) -> Path:
+    """Write the matplotlib figure ``fig`` to ``out`` (its folder created) and release it from pyplot.
+
+    ``savefig`` options go to ``fig.savefig``. An :class:`OSError` is a one-line
+    :class:`MuteError`, ``cannot write {what} {out}: reason``.
+    """
+    path = Path(out)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, **savefig)
+    except OSError as exc:
+        raise MuteError(f"cannot write {what} {path}: {_reason(exc)}") from None
+    finally:
+        pyplot = sys.modules.get("matplotlib.pyplot")
+        if pyplot is not None:  # pyplot keeps every figure it made until it is closed
+            pyplot.close(fig)
+    return path
 
 
 def short(value: object, limit: int = 40) -> str:

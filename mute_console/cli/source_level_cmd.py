@@ -21,7 +21,7 @@ from mute_console.acoustics.source_levels import (
 from mute_console.cli._args import float_in, int_in, positive
 from mute_console.cli._output import add_json_flag, print_json
 from mute_console.errors import MuteError
-from mute_console.outputs import FIGURE_SUFFIXES, atomic_path, check_output_file
+from mute_console.outputs import FIGURE_SUFFIXES, atomic_path, check_output_file, save_figure
 
 UNITS = {
     "speed_kn": "kn",
@@ -318,9 +318,4 @@ def _draw(spectra: dict[str, SourceSpectrum], ship: Ship, out: Path) -> Path:
             va="bottom",
             bbox={"boxstyle": "round", "facecolor": "white", "edgecolor": "0.8", "alpha": 0.9},
         )
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out)
-    except OSError as exc:
-        raise MuteError(f"cannot write figure {out}: {exc.strerror or exc}") from None
-    return out
+    return save_figure(fig, out)

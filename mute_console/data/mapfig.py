@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -12,6 +13,7 @@ from mute_console.data.coastline import utm_geometry_to_ll
 from mute_console.data.environment import PAPER_WHALE_M1, Environment
 from mute_console.data.geo import METRES_PER_NM
 from mute_console.errors import MuteError
+from mute_console.outputs import save_figure
 
 log = logging.getLogger(__name__)
 
@@ -56,6 +58,19 @@ def scenario_endpoints(folder: Path | None = None) -> list[MapPoint]:
         )
         for (kind, lat, lon), names in seen.items()
     ]
+
+
+def frame_lonlat(
+    ax: Any, lon: tuple[float, float], lat: tuple[float, float], aspect_lat: float | None = None
+) -> None:
+    """Show ``lon`` x ``lat`` (deg E, deg N) on ``ax`` with equal ground scales at ``aspect_lat``
+    (deg N; default the middle latitude), axes labelled."""
+    ax.set_xlim(*lon)
+    ax.set_ylim(*lat)
+    mid = 0.5 * (lat[0] + lat[1]) if aspect_lat is None else aspect_lat
+    ax.set_aspect(1.0 / np.cos(np.deg2rad(mid)))
+    ax.set_xlabel("longitude (deg E)")
+    ax.set_ylabel("latitude (deg N)")
 
 
 def _polys(geom: object) -> list[object]:
@@ -177,11 +192,7 @@ def render_map(env: Environment, out: Path, points: list[MapPoint] | None = None
             zorder=9,
             bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.75},
         )
-    ax.set_xlim(lon0, lon1)
-    ax.set_ylim(lat0, lat1)
-    ax.set_aspect(1.0 / np.cos(np.deg2rad(0.5 * (lat0 + lat1))))
-    ax.set_xlabel("longitude (deg E)")
-    ax.set_ylabel("latitude (deg N)")
+    frame_lonlat(ax, (lon0, lon1), (lat0, lat1))
     ax.set_title(
         f"Salish Sea study area: merged bathymetry ({g.spacing_m:g} m, UTM 10N), outbound lane "
         f"{cl.length_nm:.1f} NM, {sg.n_points} SRKW sighting positions",
@@ -203,12 +214,4 @@ def render_map(env: Environment, out: Path, points: list[MapPoint] | None = None
     ]
     ax.legend(handles=handles, loc="lower left", fontsize=8, framealpha=0.9)
     fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        fig.savefig(out, dpi=dpi)
-    except OSError as exc:
-        raise MuteError(f"cannot write map {out}: {exc}") from exc
-    finally:
-        plt.close(fig)
-    return out
+    return save_figure(fig, out, "map", dpi=dpi)

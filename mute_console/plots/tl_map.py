@@ -49,6 +49,7 @@ from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.data.environment import Environment
 from mute_console.data.geo import latlon_to_utm, utm_to_lonlat
 from mute_console.errors import MuteError
+from mute_console.outputs import save_figure
 from mute_console.planning.received_grid import received_level_grid
 
 QUANTITIES: tuple[str, ...] = ("tl", "rl")
@@ -443,7 +444,7 @@ def render_tl_map(
     from matplotlib.patches import Patch
 
     from mute_console.data.coastline import utm_geometry_to_ll
-    from mute_console.data.mapfig import _polys
+    from mute_console.data.mapfig import _polys, frame_lonlat
 
     m = tl_map
     levels = contour_levels(m.value_db, step_db)
@@ -555,11 +556,7 @@ def render_tl_map(
                 fontsize=8, zorder=9,
                 bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8})  # fmt: skip
 
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_aspect(1.0 / np.cos(np.deg2rad(m.source_lat)))
-    ax.set_xlabel("longitude (deg E)")
-    ax.set_ylabel("latitude (deg N)")
+    frame_lonlat(ax, xlim, ylim, aspect_lat=m.source_lat)
     ax.set_title(_title(m, step), fontsize=9.5)
     cb = fig.colorbar(filled, ax=ax, shrink=0.8, pad=0.02)
     cb.set_label(f"{m.quantity_label} ({m.units.replace('uPa', 'µPa')})")
@@ -594,15 +591,7 @@ def render_tl_map(
         [h for h, _ in entries], [label for _, label in entries], loc="lower left", fontsize=7, framealpha=0.9
     )
     fig.tight_layout()
-    out = Path(out)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out, dpi=dpi)
-    except OSError as exc:
-        raise MuteError(f"cannot write map {out}: {exc}") from exc
-    finally:
-        plt.close(fig)
-    return out
+    return save_figure(fig, out, "map", dpi=dpi)
 
 
 def _touches(

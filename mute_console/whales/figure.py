@@ -10,7 +10,8 @@ from numpy.typing import NDArray
 
 from mute_console.data.environment import Environment
 from mute_console.data.geo import utm_to_lonlat
-from mute_console.errors import MuteError
+from mute_console.data.mapfig import frame_lonlat
+from mute_console.outputs import save_figure
 from mute_console.whales.density import LN_M2_PER_KM2, WhaleDensity
 from mute_console.whales.depth import SRKW_DEPTH, DepthModel
 from mute_console.whales.habitat import Habitat
@@ -163,11 +164,7 @@ def render_whale_map(
             Line2D([], [], ls="", marker="o", ms=6, mfc="#999999", mec="black", label="start"),
             Line2D([], [], ls="", marker="s", ms=6, mfc="white", mec="#555555", label="end"),
         ]
-    ax.set_xlim(lon0, lon1)
-    ax.set_ylim(lat0, lat1)
-    ax.set_aspect(1.0 / np.cos(np.deg2rad(0.5 * (lat0 + lat1))))
-    ax.set_xlabel("longitude (deg E)")
-    ax.set_ylabel("latitude (deg N)")
+    frame_lonlat(ax, (lon0, lon1), (lat0, lat1))
     ax.set_title(
         f"SRKW placement density: Gaussian KDE of {sg.n_points} sighting positions, "
         f"bandwidth {density.bandwidth_m / 1000:.2f} km by grouped {density.n_folds}-fold CV;\n"
@@ -251,12 +248,4 @@ def render_whale_map(
     ax_d.legend(loc="center right", fontsize=7.5)
     ax_d.grid(alpha=0.3)
 
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        fig.savefig(out, dpi=dpi, bbox_inches="tight")
-    except OSError as exc:
-        raise MuteError(f"cannot write whale map {out}: {exc}") from exc
-    finally:
-        plt.close(fig)
-    return out
+    return save_figure(fig, out, "whale map", dpi=dpi, bbox_inches="tight")

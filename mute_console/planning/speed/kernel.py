@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 
+@nb.njit(cache=True, fastmath=True)
 def population_energy(
     table: NDArray[np.float64],
     window_start: NDArray[np.float64],
@@ -30,60 +31,11 @@ def population_energy(
     ``table`` (n_sample, window, n_whale): received power at the reference speed ``v_ref_kn`` (kn)
     (uPa^2) at the grid nodes of each sample's window; ``window_start`` (n_sample,): the window's
     first node; ``frac`` (K,): substep positions within a leg; ``cells_per_kn``: grid cells per
-    leg per kn; ``speed_exponent``: ``n`` of the speed scaling ``(v / v_ref_kn)^n``;
-    ``sample_dt_s``: dt / K (s). Sample distances outside a window are clamped to it.
+    leg per kn; ``speed_exponent``: ``n`` of the speed scaling ``(v / v_ref_kn)^n``, compiled as
+    a constant (one compiled version per exponent); ``sample_dt_s``: dt / K (s). Sample distances
+    outside a window are clamped to it.
     """
-    args = (table, window_start, frac, speeds_kn, cells_per_kn, v_ref_kn)
-    if speed_exponent == 6:
-        _energy_v6(*args, sample_dt_s, out)
-    else:
-        _energy_vn(*args, int(speed_exponent), sample_dt_s, out)
-
-
-@nb.njit(cache=True, fastmath=True)
-def _energy_v6(
-    table: NDArray[np.float64],
-    window_start: NDArray[np.float64],
-    frac: NDArray[np.float64],
-    speeds_kn: NDArray[np.float64],
-    cells_per_kn: float,
-    v_ref_kn: float,
-    sample_dt_s: float,
-    out: NDArray[np.float64],
-) -> None:
-    """:func:`population_energy` for ``n = 6`` (JOMOPANS-ECHO), compiled with the power as a constant."""
-    _energy(table, window_start, frac, speeds_kn, cells_per_kn, v_ref_kn, 6, sample_dt_s, out)
-
-
-@nb.njit(cache=True, fastmath=True)
-def _energy_vn(
-    table: NDArray[np.float64],
-    window_start: NDArray[np.float64],
-    frac: NDArray[np.float64],
-    speeds_kn: NDArray[np.float64],
-    cells_per_kn: float,
-    v_ref_kn: float,
-    speed_exponent: int,
-    sample_dt_s: float,
-    out: NDArray[np.float64],
-) -> None:
-    """:func:`population_energy` for any ``n``."""
-    _energy(table, window_start, frac, speeds_kn, cells_per_kn, v_ref_kn, speed_exponent, sample_dt_s, out)
-
-
-@nb.njit(inline="always", fastmath=True)
-def _energy(
-    table: NDArray[np.float64],
-    window_start: NDArray[np.float64],
-    frac: NDArray[np.float64],
-    speeds_kn: NDArray[np.float64],
-    cells_per_kn: float,
-    v_ref_kn: float,
-    speed_exponent: int,
-    sample_dt_s: float,
-    out: NDArray[np.float64],
-) -> None:
-    """The loop of :func:`population_energy` (inlined into each compiled entry point)."""
+    nb.literally(speed_exponent)
     pop, n_legs = speeds_kn.shape
     n_k = frac.size
     width = table.shape[1]
@@ -110,7 +62,7 @@ def _energy(
                     a = row[i0, w]
                     acc[w] += a + (row[i0 + 1, w] - a) * fr
             x = v / v_ref_kn
-            if speed_exponent == 6:  # three multiplications instead of pow
+            if speed_exponent == 6:  # JOMOPANS-ECHO: three multiplications instead of pow
                 x2 = x * x
                 factor = x2 * x2 * x2 * sample_dt_s
             else:

@@ -26,6 +26,7 @@ from mute_console.cli._output import add_json_flag, add_tl_flags, existing_file,
 from mute_console.outputs import FIGURE_SUFFIXES, atomic_path, check_output_file
 
 if TYPE_CHECKING:
+    from mute_console.acoustics.source_levels import Ship
     from mute_console.acoustics.tl_field import TransmissionLossField
 
 
@@ -174,6 +175,35 @@ QUERY_MAX_SHIP_OFFSET_M = 10_000.0
 """``mute tl query`` refuses a ship farther than this from every table source (off the table)."""
 
 
+def _add_ship_flags(p: argparse.ArgumentParser) -> None:
+    """The ship of a received level: class, speed (kn), length (ft) and its source-level model."""
+    from mute_console.acoustics.source_levels import DEFAULT_MODEL, separable_models
+
+    p.add_argument("--ship-class", default="other", help="JOMOPANS-ECHO ship class (other)")
+    p.add_argument(
+        "--speed-kn", type=positive(40, "kn"), default=12.7, help="ship speed through water (kn; 12.7)"
+    )
+    p.add_argument("--length-ft", type=positive(1500, "ft"), default=684.97, help="ship length (ft; 684.97)")
+    p.add_argument(
+        "--source-model",
+        choices=separable_models(),
+        default=DEFAULT_MODEL,
+        help=f"ship source-level model ({DEFAULT_MODEL})",
+    )
+
+
+def _ship(args: argparse.Namespace) -> Ship:
+    """The ship of :func:`_add_ship_flags`' flags; a bad value is a one-line error naming its flag."""
+    from mute_console.acoustics.source_levels import Ship
+
+    return Ship.validated(
+        labels={"ship_class": "--ship-class", "speed_kn": "--speed-kn", "length_m": "--length-ft"},
+        ship_class=args.ship_class,
+        speed_kn=args.speed_kn,
+        length_ft=args.length_ft,
+    )
+
+
 def _add_query(actions: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     from mute_console.paths import ASSETS_DIR
 
@@ -198,11 +228,7 @@ def _add_query(actions: argparse._SubParsersAction) -> None:  # type: ignore[typ
     p.add_argument(
         "--table", type=existing_path, default=default_table, help=f"TL table file ({default_table})"
     )
-    p.add_argument("--ship-class", default="other", help="JOMOPANS-ECHO ship class (other)")
-    p.add_argument(
-        "--speed-kn", type=positive(40, "kn"), default=12.7, help="ship speed through water (kn; 12.7)"
-    )
-    p.add_argument("--length-ft", type=positive(1500, "ft"), default=684.97, help="ship length (ft; 684.97)")
+    _add_ship_flags(p)
     add_json_flag(p)
     p.set_defaults(func=_query)
 
@@ -211,7 +237,7 @@ def _query(args: argparse.Namespace) -> int:
     import numpy as np
 
     from mute_console.acoustics.bands import power_sum_db
-    from mute_console.acoustics.source_levels import Ship, source_levels_of
+    from mute_console.acoustics.source_levels import source_levels_of
     from mute_console.acoustics.tl_table.surrogate import surrogate_from_file
     from mute_console.data.environment import load_environment
     from mute_console.data.geo import latlon_to_utm
@@ -224,12 +250,7 @@ def _query(args: argparse.Namespace) -> int:
             raise MuteError(f"{flag}: LAT LON must be degrees (-90..90, -180..180), got {lat:g} {lon:g}")
     if not (np.isfinite(depth) and 0 <= depth <= 1000):
         raise MuteError(f"--receiver DEPTH must be 0-1000 m, got {depth:g}")
-    ship = Ship.validated(
-        labels={"ship_class": "--ship-class", "speed_kn": "--speed-kn", "length_m": "--length-ft"},
-        ship_class=args.ship_class,
-        speed_kn=args.speed_kn,
-        length_ft=args.length_ft,
-    )
+    ship = _ship(args)
     sx, sy = (float(v) for v in latlon_to_utm(s_lat, s_lon))
     rx, ry = (float(v) for v in latlon_to_utm(r_lat, r_lon))
     env = load_environment()
@@ -263,7 +284,7 @@ def _query(args: argparse.Namespace) -> int:
         )
     tl = surrogate.tl_db(ship_xy, np.array([rx, ry]), depth)
     bands = surrogate.bands
-    sl = source_levels_of(ship, bands).band_levels_db(ship.speed_kn)
+    sl = source_levels_of(ship, bands, args.source_model).band_levels_db(ship.speed_kn)
     rl = sl - tl
     broadband = float(power_sum_db(rl, axis=-1))
     result = {
@@ -278,7 +299,8 @@ def _query(args: argparse.Namespace) -> int:
             for i, d, w in zip(near.index, near.distance_m, near.weight, strict=True)
         ],
         "cap_db": surrogate.cap_db,
-        "ship": {"ship_class": args.ship_class, "speed_kn": args.speed_kn, "length_ft": args.length_ft},
+        "ship": {"ship_class": args.ship_class, "speed_kn": args.speed_kn, "length_ft": args.length_ft,
+                 "source_model": args.source_model},
         "bands_hz": [float(f) for f in bands.nominal_hz],
         "tl_db": [round(float(v), 2) for v in tl],
         "source_level_db": [round(float(v), 2) for v in sl],
@@ -519,11 +541,7 @@ def _add_map(actions: argparse._SubParsersAction) -> None:  # type: ignore[type-
         default=None,
         help=f"same as --tl-table, as in `mute tl query` ({default_table})",
     )
-    p.add_argument("--ship-class", default="other", help="JOMOPANS-ECHO ship class (other)")
-    p.add_argument(
-        "--speed-kn", type=positive(40, "kn"), default=12.7, help="ship speed through water (kn; 12.7)"
-    )
-    p.add_argument("--length-ft", type=positive(1500, "ft"), default=684.97, help="ship length (ft; 684.97)")
+    _add_ship_flags(p)
     add_json_flag(p)
     p.set_defaults(func=_map)
 
@@ -547,7 +565,6 @@ def _map_field(args: argparse.Namespace) -> tuple[TransmissionLossField, str]:
 def _map(args: argparse.Namespace) -> int:
     import sys
 
-    from mute_console.acoustics.source_levels.ship import Ship
     from mute_console.data.environment import load_environment
     from mute_console.errors import MuteError
     from mute_console.plots.tl_map import compute_tl_map, render_tl_map
@@ -558,12 +575,7 @@ def _map(args: argparse.Namespace) -> int:
         raise MuteError(f"--source must be LAT LON in degrees, got {lat:g} {lon:g}")
     if not (args.step_db > 0 and args.dpi > 0):
         raise MuteError("need --step-db > 0 and --dpi > 0")
-    ship = Ship.validated(
-        labels={"ship_class": "--ship-class", "speed_kn": "--speed-kn", "length_m": "--length-ft"},
-        ship_class=args.ship_class,
-        speed_kn=args.speed_kn,
-        length_ft=args.length_ft,
-    )
+    ship = _ship(args)
     out = check_output_file(args.out, "--out", FIGURE_SUFFIXES)
     cells = (2 * args.radius_km * 1000.0 / args.resolution_m) ** 2
     if cells > MAX_MAP_CELLS:
@@ -587,6 +599,7 @@ def _map(args: argparse.Namespace) -> int:
         below_seabed=args.below_seabed,
         field_label=label,
         max_ship_offset_m=QUERY_MAX_SHIP_OFFSET_M,
+        source_model=args.source_model,
     )
     for note in tl_map.notes:
         print(f"warning: {note}", file=sys.stderr)

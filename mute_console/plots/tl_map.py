@@ -194,6 +194,7 @@ class TLMap:
                 "ship_class": self.ship.ship_class,
                 "speed_kn": self.ship.speed_kn,
                 "length_ft": round(self.ship.length_ft, 2),
+                "source_model": self.source_model,
             },
             "source_level_db": None if self.source_level_db is None else round(self.source_level_db, 2),
             "grid": {

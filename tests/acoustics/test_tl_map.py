@@ -273,3 +273,19 @@ def test_library_errors(env: Environment, ship_ll: tuple[float, float]) -> None:
         compute_tl_map(env, field, *ship_ll, 10.0, band_hz=100.0, radius_m=100_000.0, resolution_m=20.0)
     with pytest.raises(MuteError, match="unknown quantity"):
         compute_tl_map(env, field, *ship_ll, 10.0, band_hz=100.0, quantity="spl")
+
+
+def test_cli_source_model(
+    tmp_path: Path, ship_ll: tuple[float, float], capsys: pytest.CaptureFixture[str]
+) -> None:
+    levels = {}
+    for model in ("jomopans-echo", "ross"):
+        out = tmp_path / f"{model}.png"
+        argv = [*_argv(ship_ll, out, "--depth", "10", "--tl", "analytic"), "--source-model", model, "--json"]
+        assert cli_main(argv) == 0
+        summary = json.loads(capsys.readouterr().out)
+        assert summary["ship"]["source_model"] == model
+        levels[model] = summary["source_level_db"]
+    assert levels["ross"] != levels["jomopans-echo"]
+    assert cli_main([*_argv(ship_ll, tmp_path / "x.png", "--depth", "10"), "--source-model", "randi"]) == 2
+    assert "--source-model" in capsys.readouterr().err

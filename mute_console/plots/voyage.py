@@ -14,6 +14,7 @@ from matplotlib.collections import LineCollection
 from numpy.typing import NDArray
 
 from mute_console.data.environment import Environment
+from mute_console.outputs import save_figure
 from mute_console.planning.exposure import Exposure
 from mute_console.voyage import Voyage
 from mute_console.whales.ids import whale_id
@@ -48,8 +49,6 @@ def plot_voyages(
     title: str = "",
 ) -> Path:
     """Four panels: map (routes coloured by speed, whale tracks), speed vs time, SPL per whale, SEL bars."""
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     fig = plt.figure(figsize=(13, 9))
     grid = fig.add_gridspec(3, 2, width_ratios=(1.15, 1.0))
     ax_map = fig.add_subplot(grid[:, 0])
@@ -125,6 +124,4 @@ def plot_voyages(
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=110)

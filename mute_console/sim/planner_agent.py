@@ -45,13 +45,13 @@ from mute_console.planning.plan import SUBSTEPS, Plan, scenario_exposure
 from mute_console.planning.speed.dp import optimise_dp
 from mute_console.planning.speed.ga import GASpeedOptimiser
 from mute_console.planning.speed.planner import ga_settings_for_scenario
-from mute_console.planning.speed.problem import DEFAULT_GRID_STEP_M, SpeedProblem
+from mute_console.planning.speed.problem import DEFAULT_GRID_STEP_M, SpeedProblem, required_mean_speed_kn
 from mute_console.planning.speed.result import SpeedResult
 from mute_console.planning.speed.whales import InterpolatedWhales
 from mute_console.scenario import Scenario
 from mute_console.sim.state import Constraints, ReplanStatus, TwinState
 from mute_console.sim.whale_agent import WhaleAgent
-from mute_console.voyage import KN_M_S, NM_M, Voyage
+from mute_console.voyage import Voyage
 from mute_console.whales.motion import WhaleTracks
 
 History = Callable[[str], tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]]
@@ -224,15 +224,9 @@ class PlannerAgent:
         legs = rest_s / leg_duration_s
         n = max(1, round(legs) if abs(legs - round(legs)) < 1e-6 else math.ceil(legs))
         route = remaining_route(self.plan.route.waypoints_xy_m, ship_xy_m)
-        length_m = polyline_length_m(route)
-        needed_kn = length_m / rest_s / KN_M_S
-        if not c.speed_min_kn * (1 - 1e-9) <= needed_kn <= c.speed_max_kn * (1 + 1e-9):
-            side = "above the maximum" if needed_kn > c.speed_max_kn else "below the minimum"
-            raise MuteError(
-                f"infeasible ETA {c.eta_h:.3f} h: the remaining route ({length_m / NM_M:.2f} NM in "
-                f"{rest_s / 3600:.2f} h) needs a mean speed of {needed_kn:.2f} kn, {side} of the speed "
-                f"bounds {c.speed_min_kn:g}-{c.speed_max_kn:g} kn"
-            )
+        required_mean_speed_kn(
+            polyline_length_m(route), rest_s, c.speed_min_kn, c.speed_max_kn, c.eta_h, "the remaining route"
+        )
         return route, n
 
     def _forecast(self, t_s: float, c: Constraints, n_legs: int, whales: WhaleAgent) -> InterpolatedWhales:

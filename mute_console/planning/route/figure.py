@@ -14,6 +14,7 @@ from matplotlib.colors import LogNorm
 from numpy.typing import ArrayLike
 from shapely.geometry.base import BaseGeometry
 
+from mute_console.outputs import save_figure
 from mute_console.planning.route.bitstar import RoutePlan
 from mute_console.planning.route.raster import CostRaster
 
@@ -38,8 +39,6 @@ def plot_route(
     pad_m: float = 8000.0,
 ) -> Path:
     """Map (km, UTM) of log10 r with the routes in ``plans``, the corridor, centreline and whale tracks."""
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     pts = [p.waypoints_xy_m for p in plans]
     if centreline_xy_m is not None:
         pts.append(np.asarray(centreline_xy_m, dtype=float))
@@ -104,6 +103,4 @@ def plot_route(
     if title:
         ax.set_title(title)
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=130)

@@ -68,6 +68,30 @@ DEFAULT_CHUNK_PAIRS = 400_000
 """Ship-whale pairs per TL-field call while building the tables."""
 
 
+def required_mean_speed_kn(
+    length_m: float,
+    duration_s: float,
+    speed_min_kn: float,
+    speed_max_kn: float,
+    eta_h: float,
+    what: str = "the route",
+) -> float:
+    """The mean speed (kn) that covers ``length_m`` (m) in ``duration_s`` (s).
+
+    Outside the speed bounds (kn, with a 1e-9 relative slack) it is a one-line
+    :class:`MuteError` naming the ETA ``eta_h`` (h) and ``what`` is sailed.
+    """
+    needed_kn = length_m / duration_s / KN_M_S
+    if not speed_min_kn * (1 - 1e-9) <= needed_kn <= speed_max_kn * (1 + 1e-9):
+        side = "above the maximum" if needed_kn > speed_max_kn else "below the minimum"
+        raise MuteError(
+            f"infeasible ETA {eta_h:.3f} h: {what} ({length_m / NM_M:.2f} NM in {duration_s / 3600:.2f} h) "
+            f"needs a mean speed of {needed_kn:.2f} kn, {side} of the speed bounds "
+            f"{speed_min_kn:g}-{speed_max_kn:g} kn"
+        )
+    return needed_kn
+
+
 @dataclass(frozen=True)
 class Route:
     """A route polyline (UTM m) parametrised by along-route distance (m)."""
@@ -222,14 +246,7 @@ class SpeedProblem:
 
         length = self.route.length_m
         duration = self.eta_h * SECONDS_PER_HOUR
-        needed_kn = length / duration / KN_M_S
-        if not self.speed_min_kn * (1 - 1e-9) <= needed_kn <= self.speed_max_kn * (1 + 1e-9):
-            side = "above the maximum" if needed_kn > self.speed_max_kn else "below the minimum"
-            raise MuteError(
-                f"infeasible ETA {self.eta_h:.3f} h: the route ({length / NM_M:.2f} NM) needs a mean speed "
-                f"of {needed_kn:.2f} kn, {side} of the speed bounds "
-                f"{self.speed_min_kn:g}-{self.speed_max_kn:g} kn"
-            )
+        needed_kn = required_mean_speed_kn(length, duration, self.speed_min_kn, self.speed_max_kn, self.eta_h)
         self.dt_s = duration / self.n_legs
         self.mean_speed_kn = needed_kn
         self.v_ref_kn = self.source.reference_speed_kn

@@ -18,6 +18,7 @@ import numpy as np
 from mute_console.cli._args import int_in
 from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
 from mute_console.paths import SCENARIOS_DIR
+from mute_console.whales.ids import whale_id
 
 MAX_EXPOSURE_SAMPLES = 2_000_000
 """Most (whale, time) exposure samples one run computes: whales x legs x ``--substeps``."""
@@ -38,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def _run(args: argparse.Namespace) -> int:
-    from mute_console.acoustics.source_levels.jomopans_echo import broadband_db
+    from mute_console.acoustics.source_levels import ship_source_levels
     from mute_console.data.environment import load_environment
     from mute_console.data.geo import utm_to_latlon
     from mute_console.errors import MuteError
@@ -88,7 +89,7 @@ def _run(args: argparse.Namespace) -> int:
 
     closest_km = np.min(np.linalg.norm(tracks.xy_m - samples.ship_xy_m[None], axis=-1), axis=1) / 1000
     start_lat, start_lon = utm_to_latlon(*tracks.xy_m[:, 0, :].T)
-    sl = broadband_db(ship.je_class, voyage.speeds_kn, ship.length_m, field.bands)
+    sl = ship_source_levels(ship.je_class, ship.length_m, field.bands).broadband_db(voyage.speeds_kn)
     result = {
         "scenario": scenario.name,
         "ship": {"name": ship.name, "je_class": ship.je_class, "length_m": ship.length_m},
@@ -103,7 +104,7 @@ def _run(args: argparse.Namespace) -> int:
         },
         "whales": [
             {
-                "id": f"W{w + 1}",
+                "id": whale_id(w),
                 "start": {"lat": float(start_lat[w]), "lon": float(start_lon[w])},
                 "closest_approach_km": float(closest_km[w]),
                 "max_spl_db": float(exposure.received_db[w].max()),

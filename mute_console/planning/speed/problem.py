@@ -7,20 +7,23 @@ exposure samples of leg ``i`` (the same ``substeps`` sub-interval centres as
 :func:`~mute_console.planning.exposure.sample_voyage`) sit at
 ``s_i + f_k v_i dt`` with ``f_k = (k + 1/2) / substeps``.
 
-Precomputation. The JOMOPANS-ECHO speed term ``60 log10(v / v_c)`` is the
-same in every band, so the broadband received level of whale ``w`` at sample
-``m`` with the ship at distance ``s`` is ``60 log10(v / v_c) + G_w(m, s)``,
+Precomputation. The ship's source model is speed-separable
+(:class:`~mute_console.acoustics.source_levels.ShipSourceLevels`): its speed
+term ``10 n log10(v / v_c)`` is the same in every band (JOMOPANS-ECHO: ``n = 6``,
+``v_c`` the class reference speed), so the broadband received level of whale
+``w`` at sample ``m`` with the ship at distance ``s`` is
+``10 n log10(v / v_c) + G_w(m, s)``,
 
     G_w(m, s) = 10 log10 sum_b 10^((SL0_b - TL_b(route(s), whale_w(t_m)) + W_b) / 10),
 
-with ``SL0`` the speed-independent band levels and ``W`` the weighting. The
+with ``SL0`` the band levels at ``v_c`` and ``W`` the weighting. The
 table stores ``10^(G/10)`` (the received power at ``v = v_c``) on a uniform
 along-route grid (``grid_step_m``, default 50 m) for every sample time and
 whale, only over the distances the ship can reach at that time within the
 speed bounds (a window per sample time), and interpolates it linearly in
 ``s``. The energy of whale ``w`` is then
 
-    E_w = dt / substeps * sum_i (v_i / v_c)^6 sum_k P_w(m_ik, s_i + f_k v_i dt)   [uPa^2 s]
+    E_w = dt / substeps * sum_i (v_i / v_c)^n sum_k P_w(m_ik, s_i + f_k v_i dt)   [uPa^2 s]
 
 and ``SEL_w = 10 log10(E_w / 1 h)``, ``J_s = mean_w SEL_w`` (dB re 1 uPa^2 h):
 one gather, one lerp and two reductions for a whole population.
@@ -41,11 +44,18 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mute_console.acoustics.source_levels.jomopans_echo import je_class, speed_independent_band_levels_db
+from mute_console.acoustics.source_levels import DEFAULT_MODEL, ship_source_levels
 from mute_console.acoustics.tl_field import TransmissionLossField, received_power
 from mute_console.acoustics.weighting import weighting_db
+from mute_console.data.geo import cumulative_length_m, segment_lengths_m
 from mute_console.errors import MuteError
-from mute_console.planning.exposure import Exposure, sample_voyage, voyage_exposure
+from mute_console.planning.exposure import (
+    Exposure,
+    sample_fractions,
+    sample_times_s,
+    sample_voyage,
+    voyage_exposure,
+)
 from mute_console.planning.speed.kernel import population_energy
 from mute_console.planning.speed.whales import WhaleSource, as_whale_source
 from mute_console.voyage import KN_M_S, NM_M, Voyage
@@ -56,6 +66,30 @@ DEFAULT_GRID_STEP_M = 50.0
 """Default along-route spacing of the exposure tables (m)."""
 DEFAULT_CHUNK_PAIRS = 400_000
 """Ship-whale pairs per TL-field call while building the tables."""
+
+
+def required_mean_speed_kn(
+    length_m: float,
+    duration_s: float,
+    speed_min_kn: float,
+    speed_max_kn: float,
+    eta_h: float,
+    what: str = "the route",
+) -> float:
+    """The mean speed (kn) that covers ``length_m`` (m) in ``duration_s`` (s).
+
+    Outside the speed bounds (kn, with a 1e-9 relative slack) it is a one-line
+    :class:`MuteError` naming the ETA ``eta_h`` (h) and ``what`` is sailed.
+    """
+    needed_kn = length_m / duration_s / KN_M_S
+    if not speed_min_kn * (1 - 1e-9) <= needed_kn <= speed_max_kn * (1 + 1e-9):
+        side = "above the maximum" if needed_kn > speed_max_kn else "below the minimum"
+        raise MuteError(
+            f"infeasible ETA {eta_h:.3f} h: {what} ({length_m / NM_M:.2f} NM in {duration_s / 3600:.2f} h) "
+            f"needs a mean speed of {needed_kn:.2f} kn, {side} of the speed bounds "
+            f"{speed_min_kn:g}-{speed_max_kn:g} kn"
+        )
+    return needed_kn
 
 
 @dataclass(frozen=True)
@@ -72,10 +106,8 @@ class Route:
         xy = np.asarray(xy_m, dtype=float)
         if xy.ndim != 2 or xy.shape[1] != 2 or xy.shape[0] < 2 or not np.all(np.isfinite(xy)):
             raise MuteError("route must be a finite (n >= 2, 2) polyline of UTM positions (m)")
-        seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
-        keep = np.r_[True, seg > 1e-9]
-        xy = xy[keep]
-        cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]
+        xy = xy[np.r_[True, segment_lengths_m(xy) > 1e-9]]
+        cum = cumulative_length_m(xy)
         if xy.shape[0] < 2 or cum[-1] <= 0:
             raise MuteError("route has zero length")
         return cls(xy, cum)
@@ -155,7 +187,8 @@ class SpeedProblem:
 
     Built from the route polyline ``route_xy_m`` (UTM m), the voyage duration
     ``eta_h`` (h) split into ``n_legs`` equal legs, the speed bounds (kn),
-    the ship (JE class, length in m), the whales (a source callable, see
+    the ship (class, length in m, and its speed-separable ``source_model``,
+    JOMOPANS-ECHO by default), the whales (a source callable, see
     :mod:`~mute_console.planning.speed.whales`, or :class:`WhaleTracks`), the
     TL field and the weighting. ``start_time_s`` (s) is the absolute time of
     the first leg (non-zero when re-planning the rest of a voyage); whales are
@@ -185,6 +218,7 @@ class SpeedProblem:
         start_time_s: float = 0.0,
         chunk_pairs: int = DEFAULT_CHUNK_PAIRS,
         tables_from: SpeedProblem | None = None,
+        source_model: str = DEFAULT_MODEL,
     ) -> None:
         t_build = time.perf_counter()
         if n_legs < 1 or substeps < 1:
@@ -198,8 +232,10 @@ class SpeedProblem:
         self.n_legs = int(n_legs)
         self.speed_min_kn = float(speed_min_kn)
         self.speed_max_kn = float(speed_max_kn)
-        self.ship_class = je_class(ship_class).name
+        self.ship_class = str(ship_class)
         self.length_m = float(length_m)
+        self.source = ship_source_levels(self.ship_class, self.length_m, field.bands, source_model)
+        """The ship's band source levels: reference levels at ``v_ref_kn`` and the speed exponent."""
         self.whales = as_whale_source(whales)
         self.field = field
         self.weighting = weighting
@@ -210,20 +246,14 @@ class SpeedProblem:
 
         length = self.route.length_m
         duration = self.eta_h * SECONDS_PER_HOUR
-        needed_kn = length / duration / KN_M_S
-        if not self.speed_min_kn * (1 - 1e-9) <= needed_kn <= self.speed_max_kn * (1 + 1e-9):
-            side = "above the maximum" if needed_kn > self.speed_max_kn else "below the minimum"
-            raise MuteError(
-                f"infeasible ETA {self.eta_h:.3f} h: the route ({length / NM_M:.2f} NM) needs a mean speed "
-                f"of {needed_kn:.2f} kn, {side} of the speed bounds "
-                f"{self.speed_min_kn:g}-{self.speed_max_kn:g} kn"
-            )
+        needed_kn = required_mean_speed_kn(length, duration, self.speed_min_kn, self.speed_max_kn, self.eta_h)
         self.dt_s = duration / self.n_legs
         self.mean_speed_kn = needed_kn
-        self.v_ref_kn = je_class(self.ship_class).reference_speed_kn
-        self.frac = (np.arange(self.substeps) + 0.5) / self.substeps
-        leg_t = np.arange(self.n_legs)[:, None] * self.dt_s + self.frac[None, :] * self.dt_s
-        self.sample_times_s = self.start_time_s + leg_t.ravel()
+        self.v_ref_kn = self.source.reference_speed_kn
+        self.speed_exponent = self.source.speed_exponent
+        self.frac = sample_fractions(self.substeps)
+        leg_t = sample_times_s(np.arange(self.n_legs) * self.dt_s, self.dt_s, self.substeps)
+        self.sample_times_s = self.start_time_s + leg_t
         """Absolute exposure sample times (s), (n_legs * substeps,)."""
 
         n_grid = max(1, math.ceil(length / grid_step_m - 1e-9))
@@ -262,11 +292,8 @@ class SpeedProblem:
             h.update(np.ascontiguousarray(arr).tobytes())
         fp = getattr(self.field, "fingerprint", None)
         field_id = fp() if callable(fp) else f"{self.field.name}:{id(self.field)}"
-        h.update(
-            repr(
-                (field_id, self.ship_class, self.length_m, self.weighting, self.substeps, self.grid_step_m)
-            ).encode()
-        )
+        key = (field_id, self.source.model, self.ship_class, self.length_m, self.weighting)
+        h.update(repr((*key, self.substeps, self.grid_step_m)).encode())
         return h.hexdigest()[:24]
 
     def _slice_tables(self, other: SpeedProblem, first: NDArray[np.intp], width: int) -> bool:
@@ -312,7 +339,7 @@ class SpeedProblem:
         if self.n_whales < 1:
             raise MuteError("need at least one whale")
         bands = self.field.bands
-        self.sl0_band_db = speed_independent_band_levels_db(self.ship_class, self.length_m, bands)
+        self.sl0_band_db = self.source.reference_band_db
         self.weighting_band_db = weighting_db(self.weighting, bands.centre_hz)
         lin = 10.0 ** ((self.sl0_band_db + self.weighting_band_db) / 10.0)  # (n_band,)
         power = np.empty((self.n_whales, m, width))
@@ -385,6 +412,7 @@ class SpeedProblem:
             v,
             KN_M_S * self.dt_s / self.grid_step_m,
             self.v_ref_kn,
+            self.speed_exponent,
             self.dt_s / self.substeps,
             out,
         )
@@ -416,7 +444,7 @@ class SpeedProblem:
             i0 = u.astype(np.intp)
             u -= i0  # lerp fraction
             i0 += row0
-            factor = (vv / self.v_ref_kn) ** 6 * (self.dt_s / K)  # 10^(60 log10(v/v_c)/10) dt/K
+            factor = (vv / self.v_ref_kn) ** self.speed_exponent * (self.dt_s / K)  # 10^(term/10) dt/K
             for w in range(self.n_whales):
                 p = np.take(self._p0[w], i0)
                 inc = np.take(self._dp[w], i0)
@@ -429,9 +457,9 @@ class SpeedProblem:
     def objective_and_gradient(self, speeds_kn: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """J_s (dB re 1 uPa^2 h), (pop,), and its gradient dJ_s/dv (dB/kn), (pop, n_legs).
 
-        Exact for the tabulated model: with ``a_i = (v_i / v_c)^6``, leg length
+        Exact for the tabulated model: with ``a_i = (v_i / v_c)^n``, leg length
         ``d_i = c v_i`` and sample distances ``s_ik = sum_{j<i} d_j + f_k d_i``,
-        ``dE/dv_q = dt/K [6 a_q / v_q sum_k P_qk + c (sum_{i>q} a_i sum_k P'_ik
+        ``dE/dv_q = dt/K [n a_q / v_q sum_k P_qk + c (sum_{i>q} a_i sum_k P'_ik
         + a_q sum_k f_k P'_qk)]`` with ``P'`` the slope of the interpolated
         table (one-sided at grid nodes, zero where clamped).
         """
@@ -447,7 +475,7 @@ class SpeedProblem:
         u -= i0
         i0 += self._row0.reshape(n, K)
         scale = self.dt_s / K
-        a = (v / self.v_ref_kn) ** 6
+        a = (v / self.v_ref_kn) ** self.speed_exponent
         energy = np.empty((pop, self.n_whales))
         grad = np.zeros((pop, n))
         c = KN_M_S * self.dt_s
@@ -460,7 +488,7 @@ class SpeedProblem:
             f_leg = a * (slope * self.frac).sum(axis=2)
             after = np.cumsum(d_leg[:, ::-1], axis=1)[:, ::-1] - d_leg  # sum over i > q
             e = scale * np.sum(a * leg_p, axis=1)
-            de = scale * (6.0 * a / v * leg_p + c * (after + f_leg))
+            de = scale * (float(self.speed_exponent) * a / v * leg_p + c * (after + f_leg))
             energy[:, w] = e
             grad += de / e[:, None]
         j = np.mean(10.0 * np.log10(energy / SECONDS_PER_HOUR), axis=1)
@@ -525,7 +553,10 @@ class SpeedProblem:
         """Exposure recomputed from scratch with :func:`voyage_exposure` on the resulting Voyage."""
         samples = sample_voyage(self.voyage(speeds_kn), self.substeps)
         wxy, wz = self.whales(samples.times_s)
-        return voyage_exposure(samples, self.ship_class, self.length_m, wxy, wz, self.field, self.weighting)
+        return voyage_exposure(
+            samples, self.ship_class, self.length_m, wxy, wz, self.field, self.weighting,
+            source_model=self.source.model,
+        )  # fmt: skip
 
     def remaining(
         self,
@@ -556,7 +587,7 @@ class SpeedProblem:
             self.ship_class, self.length_m, self.whales if whales is None else whales, self.field,
             weighting=self.weighting, substeps=self.substeps,
             distance_tolerance_m=self.distance_tolerance_m, grid_step_m=step,
-            start_time_s=float(time_s), chunk_pairs=self.chunk_pairs,
+            start_time_s=float(time_s), chunk_pairs=self.chunk_pairs, source_model=self.source.model,
         )  # fmt: skip
 
     def describe(self) -> str:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Literal, Self
+from typing import TYPE_CHECKING, Annotated, Literal, Self
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -20,6 +20,10 @@ from mute_console.acoustics.weighting import Weighting
 from mute_console.data.seabed import Seabed
 from mute_console.errors import MuteError
 from mute_console.planning.echo_slowdown import DepartureUtc, EchoSlowdown
+
+
+if TYPE_CHECKING:
+    from mute_console.planning.speed.constraints import SpeedConstraints
 
 
 class ScenarioError(MuteError):
@@ -161,6 +165,47 @@ class OptimizerSettings(_Model):
     seed: int = 0
 
 
+class SpeedOrders(_Model):
+    """Operational limits on the planned speed profile: how fast, how often and how many speed orders.
+
+    See :mod:`mute_console.planning.speed.constraints` for the definitions. Off unless the scenario
+    has this section; then the DP meets every limit exactly and the GA by repair.
+    """
+
+    max_change_kn_per_min: Annotated[
+        float | str | None,
+        Field(description="fastest speed change (kn/min); 'auto': 0.1 (1 kn per 10 min); null: no limit"),
+    ] = "auto"
+    min_interval_min: Annotated[
+        float, Field(ge=0, le=1440, description="hold each ordered speed at least this long (min)")
+    ] = 0.0
+    max_orders: Annotated[
+        int | None, Field(ge=0, le=1000, description="most speed orders after departure; null: no limit")
+    ] = None
+
+    @field_validator("max_change_kn_per_min", mode="before")
+    @classmethod
+    def _rate(cls, value: object) -> float | str | None:
+        if value is None or value == "auto":
+            return value  # type: ignore[return-value]
+        if isinstance(value, bool) or not isinstance(value, float | int):
+            raise ValueError(f"must be a number of kn per minute, 'auto' or null, got {str(value)[:40]!r}")
+        if not (math.isfinite(value) and 0 < value <= 10):
+            raise ValueError(f"must be more than 0 and at most 10 kn per minute, got {value}")
+        return float(value)
+
+    def constraints(self) -> SpeedConstraints:
+        """The limits as the speed problem takes them."""
+        from mute_console.planning.speed.constraints import DEFAULT_MAX_CHANGE_KN_PER_MIN, SpeedConstraints
+
+        rate = self.max_change_kn_per_min
+        return SpeedConstraints(
+            max_change_kn_per_min=DEFAULT_MAX_CHANGE_KN_PER_MIN if rate == "auto" else rate,  # type: ignore[arg-type]
+            min_interval_min=float(self.min_interval_min),
+            max_orders=self.max_orders,
+        )
+
+
 class Baseline(_Model):
     """The voyage we compare against: a real AIS track or a synthetic lane voyage."""
 
@@ -194,6 +239,9 @@ class Scenario(_Model):
     environment: EnvironmentSettings = Field(default_factory=EnvironmentSettings)
     optimizer: OptimizerSettings = Field(default_factory=OptimizerSettings)
     baseline: Baseline
+    speed_orders: SpeedOrders | None = Field(
+        None, description="operational limits on the planned speeds (rate, order spacing and count); off if absent"
+    )
     path: Path | None = Field(None, exclude=True, description="file the scenario was read from")
 
     @field_validator("name")
@@ -223,6 +271,10 @@ class Scenario(_Model):
                     f"{head} a mean speed of {speed} kn, below ship.speed_min_kn {self.ship.speed_min_kn} kn"
                 )
         return self
+
+    def speed_constraints(self) -> SpeedConstraints | None:
+        """The operational limits of ``speed_orders``, or None (the paper's unconstrained problem)."""
+        return self.speed_orders.constraints() if self.speed_orders is not None else None
 
     @property
     def leg_duration_s(self) -> float:

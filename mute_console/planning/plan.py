@@ -89,7 +89,32 @@ class Plan:
             "optimiser_j_s_db": self.speed.j_s_db,
             "distance_error_m": self.speed.distance_error_m,
             "propagation": self.field_name,
+            "speed_orders": self.speed_orders_summary(),
             "timings_s": self.timings_s,
+        }
+
+    def speed_orders_summary(self) -> dict[str, Any]:
+        """The operational limits planned with and how each voyage's speed profile fares under them."""
+        from mute_console.planning.speed.constraints import SpeedConstraints, speed_orders, violations
+
+        limits = self.scenario.speed_constraints()
+        check = limits or SpeedConstraints()
+
+        def profile(v: Voyage) -> dict[str, Any]:
+            dt = float(np.median(v.leg_duration_s))
+            steps = np.abs(np.diff(v.speeds_kn))
+            return {
+                "orders": len(speed_orders(v.speeds_kn, dt, check)),
+                "speed_changes": int(np.sum(steps > 1e-6)),
+                "largest_step_kn": float(steps.max()) if steps.size else 0.0,
+                "violations": violations(v.speeds_kn, dt, limits) if limits is not None else [],
+            }
+
+        return {
+            "limits": limits.to_dict() if limits is not None else None,
+            "description": limits.describe() if limits is not None else "no operational limits (as the paper)",
+            "baseline": profile(self.baseline),
+            "optimal": profile(self.optimal),
         }
 
 
@@ -126,12 +151,13 @@ SPEEDS_ONLY_FIELDS: tuple[tuple[str, str], ...] = (
 
 
 def speeds_only_change(before: Scenario, after: Scenario) -> bool:
-    """True when ``after`` differs from ``before`` only in ETA, speed bounds or optimiser settings."""
+    """True when ``after`` differs from ``before`` only in ETA, speed bounds, speed orders or optimiser."""
     a, b = before.model_dump(mode="json"), after.model_dump(mode="json")
     for doc in (a, b):
         for section, key in SPEEDS_ONLY_FIELDS:
             doc[section].pop(key, None)
         doc.pop("optimizer", None)
+        doc.pop("speed_orders", None)
         doc.pop("description", None)
         doc.pop("name", None)
     return a == b

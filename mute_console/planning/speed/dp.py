@@ -27,6 +27,19 @@ Polish (default on): the lattice optimum is refined continuously by
 :func:`~mute_console.planning.speed.local.polish_speeds` (projected gradient
 on the same tables), which removes the speed-grid error; the lattice J_s is
 kept in ``info["j_s_lattice_db"]``.
+
+Operational constraints (:mod:`.constraints`: rate, speed orders, minimum time
+between orders, maximum number of orders). The state grows to
+``(cell, previous step, orders used, mode)`` with ``mode`` the legs held at the
+settled speed (1 .. ceil(T / dt), capped) or "the speed rose / fell at the last
+boundary" (an order running, which a further change the same way continues): :func:`_constrained_step` is one backward step
+over it. Every limit is met exactly on the lattice (the rate as the largest
+whole number of lattice steps within ``a dt``), so each pass is the exact
+lattice optimum of its weighted energy; the majorise-minimise loop is
+unchanged. The dimensions that no limit needs are dropped (no order limit: no
+count; no hold and no count: no mode). The lattice step defaults to
+``DPSettings.constrained_speed_step_kn`` (0.25 kn) and the continuous polish,
+which would break the orders, is skipped.
 """
 
 from __future__ import annotations
@@ -61,6 +74,8 @@ class DPSettings:
     """MM start: weights 1/E_w at constant speed, equal weights (total energy), or both, keeping the best."""
     polish: bool = True
     """Refine the lattice optimum continuously (:func:`~.local.polish_speeds`); reported separately."""
+    constrained_speed_step_kn: float = 0.25
+    """Lattice speed step under operational constraints (kn): the state is larger, so coarser."""
 
     def __post_init__(self) -> None:
         if not self.speed_step_kn > 0 or self.max_iterations < 1:
@@ -240,6 +255,242 @@ def dp_pass(
     return lat.speeds_kn(steps, problem.dt_s), float(value[0])
 
 
+# ---------------------------------------------------------------------- operational constraints
+
+
+@dataclass(frozen=True)
+class OrderLattice:
+    """The constrained DP's extra state: rate in lattice steps, hold legs, order budget, modes."""
+
+    max_step: int
+    """Largest change between consecutive legs (lattice steps)."""
+    hold: int
+    """Legs an ordered speed is held before the next order (>= 1)."""
+    budget: int
+    """Orders allowed; -1: no limit (no count in the state)."""
+    ramps: bool
+    """Track "changed at the last boundary, up / down" modes (needed when orders are limited or held)."""
+
+    @property
+    def n_k(self) -> int:
+        return self.budget + 1 if self.budget >= 0 else 1
+
+    @property
+    def n_modes(self) -> int:
+        return (self.hold + 2) if self.ramps else (self.hold if self.budget >= 0 or self.hold > 1 else 1)
+
+
+def make_order_lattice(problem: SpeedProblem, lat: Lattice) -> OrderLattice:
+    """The constraints of ``problem`` on lattice ``lat`` (rate rounded down to whole lattice steps)."""
+    c = problem.constraints
+    assert c is not None
+    n_steps = lat.step_max - lat.step_min
+    step_kn = c.max_step_kn(problem.dt_s)
+    max_step = n_steps if not math.isfinite(step_kn) else min(n_steps, int(step_kn / lat.speed_step_kn + 1e-9))
+    limited = c.max_orders is not None
+    hold = c.hold_legs(problem.dt_s) if c.min_interval_min > 0 else 1
+    ramps = limited or hold > 1
+    return OrderLattice(max_step, hold, int(c.max_orders) if limited else -1, ramps)
+
+
+@nb.njit(cache=True)
+def _transition(m: int, d: int, k: int, hold: int, max_step: int, ramps: bool, limited: bool) -> tuple[int, int]:
+    """Next (orders used, mode) after changing the lattice step by ``d`` in mode ``m``; (-1, -1): not allowed.
+
+    Modes: ``0 .. hold-1`` = held 1 .. hold legs (the last one means "free to order"), ``hold`` = the
+    speed rose at the last boundary (an order running: a further rise continues it), ``hold + 1`` = it
+    fell. ``max_step`` is unused (every step within it is allowed) and kept for the signature.
+    """
+    top = hold - 1
+    if d == 0:
+        if m < top:
+            return k, m + 1
+        if m == top:
+            return k, top
+        return k, min(1, top)
+    up = ramps and m == hold
+    down = ramps and m == hold + 1
+    if (up and d > 0) or (down and d < 0):
+        k2 = k
+    elif m == top or ((up or down) and hold <= 1):
+        k2 = k + 1 if limited else k
+    else:
+        return -1, -1
+    if ramps:
+        return k2, hold if d > 0 else hold + 1
+    return k2, 0
+
+
+@nb.njit(cache=True)
+def _constrained_step(
+    cost: NDArray[np.float64],
+    first_next: int,
+    value: NDArray[np.float64],
+    hold: int,
+    max_step: int,
+    ramps: bool,
+    limited: bool,
+    k_max: int,
+    out: NDArray[np.float64],
+    policy: NDArray[np.int8],
+) -> None:
+    """One backward step of the constrained DP (the transitions of :func:`_transition`, unrolled).
+
+    ``cost`` (rows, A): this leg's energy from each cell for each step; ``value`` (rows_next, A, n_k, M):
+    the next leg's values by (cell, this leg's step, orders used, mode), cell ``c + a + first_next``;
+    ``out`` (rows, A, n_k, M): this leg's values by (cell, previous leg's step, orders, mode), for
+    orders ``0 .. k_max`` (more cannot have been given by this leg: the rest stay inf);
+    ``policy`` (rows, A, n_k, M - top): the chosen change of step (lattice steps) in the modes that
+    choose (``m >= top = M - policy.shape[3]``; the others can only hold).
+    """
+    rows, n_a = cost.shape
+    rows_next = value.shape[0]
+    n_k = value.shape[2]
+    n_m = value.shape[3]
+    top = n_m - policy.shape[3]
+    free = n_m == 1 and not limited  # rate only: any change within the rate, no state
+    up_mode, down_mode = hold, hold + 1
+    out[:] = np.inf
+    for c in range(rows):
+        for ap in range(n_a):
+            lo = max(0, ap - max_step)
+            hi = min(n_a - 1, ap + max_step)
+            c0 = c + ap + first_next
+            hold_ok = 0 <= c0 < rows_next
+            hold_cost = cost[c, ap]
+            for k in range(min(n_k, k_max + 1)):
+                for m in range(n_m):
+                    best = np.inf
+                    bd = 0
+                    if free:
+                        for a2 in range(lo, hi + 1):
+                            cn = c + a2 + first_next
+                            if 0 <= cn < rows_next:
+                                total = cost[c, a2] + value[cn, a2, 0, 0]
+                                if total < best:
+                                    best = total
+                                    bd = a2 - ap
+                        out[c, ap, k, m] = best
+                        policy[c, ap, k, 0] = bd
+                        continue
+                    if hold_ok:  # no change: one more leg held
+                        m2 = m + 1 if m < top else (top if m == top else min(1, top))
+                        best = hold_cost + value[c0, ap, k, m2]
+                    if m < top:  # still holding the last ordered speed: no choice
+                        out[c, ap, k, m] = best
+                        continue
+                    for a2 in range(lo, hi + 1):
+                        d = a2 - ap
+                        if d == 0:
+                            continue
+                        if (m == up_mode and d > 0) or (m == down_mode and d < 0):
+                            k2 = k  # the running order continues
+                        elif m == top or hold <= 1:
+                            k2 = k + 1 if limited else k  # a new order
+                            if k2 >= n_k:
+                                continue
+                        else:
+                            continue
+                        cn = c + a2 + first_next
+                        if cn < 0 or cn >= rows_next:
+                            continue
+                        m2 = (up_mode if d > 0 else down_mode) if ramps else 0
+                        total = cost[c, a2] + value[cn, a2, k2, m2]
+                        if total < best:
+                            best = total
+                            bd = d
+                    out[c, ap, k, m] = best
+                    policy[c, ap, k, m - top] = bd
+
+
+@nb.njit(cache=True)
+def _leg_cost_matrix(
+    fine: NDArray[np.float64], o: NDArray[np.intp], fr: NDArray[np.float64], factor: NDArray[np.float64],
+    n_rows: int,
+) -> NDArray[np.float64]:  # fmt: skip
+    """The leg cost (uPa^2 s) from each of ``n_rows`` cells for each step, (n_rows, n_steps) (as leg_costs)."""
+    n_k, n_steps = o.shape
+    out = np.zeros((n_rows, n_steps))
+    for j in range(n_steps):
+        for k in range(n_k):
+            off = o[k, j]
+            f = fr[k, j]
+            row = fine[k]
+            for c in range(n_rows):
+                x = row[c + off]
+                out[c, j] += x + f * (row[c + off + 1] - x)
+        for c in range(n_rows):
+            out[c, j] *= factor[j]
+    return out
+
+
+def constrained_dp_pass(
+    problem: SpeedProblem, weights: NDArray[np.float64], lat: Lattice, orders: OrderLattice | None = None
+) -> tuple[NDArray[np.float64], float]:
+    """As :func:`dp_pass` under ``problem.constraints``: the exact lattice optimum meeting every limit.
+
+    Raises :class:`MuteError` when no lattice profile meets them (e.g. no order allowed and the route
+    length is not a whole number of constant-speed legs).
+    """
+    ol = orders or make_order_lattice(problem, lat)
+    n = problem.n_legs
+    n_a = lat.step_max - lat.step_min + 1
+    table = problem.power_table(np.asarray(weights, dtype=float))
+    n_k, n_m = ol.n_k, ol.n_modes
+    limited = ol.budget >= 0
+    top = ol.hold - 1 if n_m > 1 else 0  # modes below ``top`` can only hold: no policy stored
+    value = np.full((1, n_a, n_k, n_m), 0.0)  # V_n on cell N, any step/orders/mode
+    v_lo = lat.n_cells
+    policies: list[NDArray[np.int8]] = [np.empty((0, 0, 0, 0), dtype=np.int8)] * n
+    first_cost = None
+    for i in range(n - 1, -1, -1):
+        lo, hi = _reachable(lat, n, i)
+        fine, o, fr, factor = _leg_lattice(problem, lat, table, i, lo, hi)
+        cost = _leg_cost_matrix(fine, o, fr, factor, hi - lo + 1)
+        first_next = lo + lat.step_min - v_lo
+        if i == 0:
+            first_cost = (cost, first_next)
+            break
+        out = np.empty((hi - lo + 1, n_a, n_k, n_m))
+        pol = np.zeros((hi - lo + 1, n_a, n_k, n_m - top), dtype=np.int8 if ol.max_step <= 127 else np.int16)
+        # orders given before leg i: the k-th starts at boundary >= 1 + (k - 1) hold, so k <= 1 + (i - 2) / hold
+        k_max = n_k - 1 if not limited else min(n_k - 1, 0 if i < 2 else 1 + (i - 2) // ol.hold)
+        _constrained_step(cost, first_next, value, ol.hold, ol.max_step, ol.ramps, limited, k_max, out, pol)
+        policies[i] = pol
+        value = out
+        v_lo = lo
+    assert first_cost is not None
+    cost0, first_next = first_cost
+    start_mode = ol.hold - 1 if n_m > 1 else 0  # departure: settled, free to order
+    totals = np.full(n_a, np.inf)
+    for a in range(n_a):
+        cn = a + first_next
+        if 0 <= cn < value.shape[0]:
+            totals[a] = cost0[0, a] + value[cn, a, 0, start_mode]
+    a = int(np.argmin(totals))
+    best = float(totals[a])
+    if not math.isfinite(best):
+        raise MuteError(
+            "no speed profile on the DP lattice meets the operational limits "
+            f"({problem.constraints.describe() if problem.constraints else ''}) and arrives on time; "
+            "allow more speed orders or a faster change"
+        )
+    steps = np.empty(n, dtype=np.intp)
+    steps[0] = lat.step_min + a
+    c, k, m = int(steps[0]), 0, start_mode
+    for i in range(1, n):
+        lo, _ = _reachable(lat, n, i)
+        d = int(policies[i][c - lo, a, k, m - top]) if m >= top else 0
+        if not (n_m == 1 and not limited):
+            k, m = _transition(m, d, k, ol.hold, ol.max_step, ol.ramps, limited)
+        a += d
+        steps[i] = lat.step_min + a
+        c += int(steps[i])
+    if c != lat.n_cells:
+        raise MuteError("internal: constrained DP path does not end on the route length")
+    return lat.speeds_kn(steps, problem.dt_s), best
+
+
 def _mm(
     problem: SpeedProblem,
     lat: Lattice,
@@ -254,8 +505,13 @@ def _mm(
     w = np.ones(problem.n_whales) if start == "uniform" else 1.0 / e_prev
     best_x, best_j = x_prev, history[0].j_s_db
     reason = "max_iterations"
+    constrained = problem.constraints is not None and problem.constraints.active
+    orders = make_order_lattice(problem, lat) if constrained else None
     for it in range(1, settings.max_iterations + 1):
-        x, _ = dp_pass(problem, w / w.sum(), lat)
+        if orders is not None:
+            x, _ = constrained_dp_pass(problem, w / w.sum(), lat, orders)
+        else:
+            x, _ = dp_pass(problem, w / w.sum(), lat)
         e = problem.energy(x)[0]
         j = float(np.mean(10.0 * np.log10(e / 3600.0)))
         changed = int(np.sum(np.abs(x - x_prev) > 1e-9))
@@ -286,7 +542,8 @@ def optimise_dp(
     """
     s = replace(settings or DPSettings(), **overrides)
     t0 = time.perf_counter()
-    lat = make_lattice(problem, s.speed_step_kn)
+    constrained = problem.constraints is not None and problem.constraints.active
+    lat = make_lattice(problem, s.constrained_speed_step_kn if constrained else s.speed_step_kn)
     if initial is not None:
         starts: tuple[str, ...] = ("given",)
     elif problem.n_whales == 1:
@@ -314,7 +571,12 @@ def optimise_dp(
     for start, run in zip(starts, runs, strict=True):
         info[f"j_s_history_{start}"] = [h.j_s_db for h in run[1]]
     timings = {"dp_s": t_dp}
-    if s.polish:
+    if constrained:
+        orders = make_order_lattice(problem, lat)
+        info["constraints"] = problem.constraints.describe() if problem.constraints else ""
+        info["max_step_lattice_kn"] = orders.max_step * lat.speed_step_kn
+        info["hold_legs"] = orders.hold
+    if s.polish and not constrained:
         t1 = time.perf_counter()
         x, nit = polish_speeds(problem, x)
         timings["polish_s"] = time.perf_counter() - t1

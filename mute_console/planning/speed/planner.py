@@ -84,7 +84,7 @@ def speed_problem_for_scenario(
         ship.je_class, ship.length_m, whales, field,
         weighting=scenario.environment.weighting, substeps=substeps,
         distance_tolerance_m=scenario.voyage.distance_tolerance_m, grid_step_m=grid_step_m,
-        tables_from=tables_from,
+        tables_from=tables_from, constraints=scenario.speed_constraints(),
     )  # fmt: skip
 
 

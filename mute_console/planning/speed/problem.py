@@ -30,6 +30,12 @@ route length within ``distance_tolerance_m``. :meth:`SpeedProblem.repair`
 projects any speed vector onto ``{v in [v_min, v_max]^n : TDT = length}``
 (Euclidean projection, see :func:`project_speeds`); the GA repairs every
 candidate and the DP hits the length exactly by construction.
+
+Operational constraints (optional ``constraints``, :class:`~.constraints.SpeedConstraints`:
+rate of speed change, speed orders, minimum time between orders, maximum
+number of orders): :meth:`SpeedProblem.repair` then also makes every profile
+meet them (:func:`~.constraints.repair_profile`), :meth:`SpeedProblem.is_feasible`
+checks them, and the DP solves over an extended state.
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ from mute_console.acoustics.tl_field import TransmissionLossField, received_powe
 from mute_console.acoustics.weighting import weighting_db
 from mute_console.errors import MuteError
 from mute_console.planning.exposure import Exposure, sample_voyage, voyage_exposure
+from mute_console.planning.speed.constraints import SpeedConstraints, meets, repair_profile, violations
 from mute_console.planning.speed.kernel import population_energy
 from mute_console.planning.speed.whales import WhaleSource, as_whale_source
 from mute_console.voyage import KN_M_S, NM_M, Voyage
@@ -185,6 +192,7 @@ class SpeedProblem:
         start_time_s: float = 0.0,
         chunk_pairs: int = DEFAULT_CHUNK_PAIRS,
         tables_from: SpeedProblem | None = None,
+        constraints: SpeedConstraints | None = None,
     ) -> None:
         t_build = time.perf_counter()
         if n_legs < 1 or substeps < 1:
@@ -207,6 +215,8 @@ class SpeedProblem:
         self.distance_tolerance_m = float(distance_tolerance_m)
         self.start_time_s = float(start_time_s)
         self.chunk_pairs = int(chunk_pairs)
+        self.constraints = constraints if constraints is not None and constraints.active else None
+        """Operational limits on the profile, or None (the paper's problem)."""
 
         length = self.route.length_m
         duration = self.eta_h * SECONDS_PER_HOUR
@@ -485,15 +495,41 @@ class SpeedProblem:
         return self.tdt_m(speeds_kn) - self.route.length_m
 
     def is_feasible(self, speeds_kn: ArrayLike) -> NDArray[np.bool_]:
-        """Within bounds (1e-9 kn) and |TDT - length| <= tolerance, (pop,)."""
+        """Within bounds (1e-9 kn), |TDT - length| <= tolerance and the operational limits, (pop,)."""
         v = self._as_matrix(speeds_kn)
         inside = (v >= self.speed_min_kn - 1e-9).all(axis=1) & (v <= self.speed_max_kn + 1e-9).all(axis=1)
-        return inside & (np.abs(self.distance_error_m(v)) <= self.distance_tolerance_m)
+        ok = inside & (np.abs(self.distance_error_m(v)) <= self.distance_tolerance_m)
+        if self.constraints is not None:
+            ok &= np.array([meets(row, self.dt_s, self.constraints) for row in v])
+        return ok
+
+    def with_constraints(self, constraints: SpeedConstraints | None) -> SpeedProblem:
+        """The same problem (same tables, shared) under other operational limits (None: none)."""
+        import copy
+
+        other = copy.copy(self)
+        other.constraints = constraints if constraints is not None and constraints.active else None
+        return other
+
+    def constraint_violations(self, speeds_kn: ArrayLike) -> list[str]:
+        """Why one profile (kn) breaks the operational limits (empty: it meets them, or there are none)."""
+        if self.constraints is None:
+            return []
+        return violations(self._as_matrix(speeds_kn)[0], self.dt_s, self.constraints)
 
     def repair(self, speeds_kn: ArrayLike) -> NDArray[np.float64]:
-        """Project speeds (pop, n_legs) (kn) onto the bounds with TDT = route length exactly."""
+        """Speeds (pop, n_legs) (kn) moved onto the bounds with TDT = route length exactly (projection),
+        and, with operational constraints, onto profiles that meet them (:func:`repair_profile`)."""
         total = self.route.length_m / (KN_M_S * self.dt_s)
-        return project_speeds(speeds_kn, total, self.speed_min_kn, self.speed_max_kn)
+        projected = project_speeds(speeds_kn, total, self.speed_min_kn, self.speed_max_kn)
+        if self.constraints is None:
+            return projected
+        return np.stack(
+            [
+                repair_profile(row, self.dt_s, self.constraints, total, self.speed_min_kn, self.speed_max_kn)
+                for row in projected
+            ]
+        )
 
     def constant_speeds(self) -> NDArray[np.float64]:
         """The constant-speed profile that arrives exactly on time (kn), (n_legs,)."""
@@ -556,7 +592,7 @@ class SpeedProblem:
             self.ship_class, self.length_m, self.whales if whales is None else whales, self.field,
             weighting=self.weighting, substeps=self.substeps,
             distance_tolerance_m=self.distance_tolerance_m, grid_step_m=step,
-            start_time_s=float(time_s), chunk_pairs=self.chunk_pairs,
+            start_time_s=float(time_s), chunk_pairs=self.chunk_pairs, constraints=self.constraints,
         )  # fmt: skip
 
     def describe(self) -> str:
@@ -565,4 +601,5 @@ class SpeedProblem:
             f"mean speed {self.mean_speed_kn:.2f} kn in [{self.speed_min_kn:g}, {self.speed_max_kn:g}] kn, "
             f"{self.n_whales} whales, table {self.sample_times_s.size} x {self.window} nodes "
             f"({self.grid_step_m:.1f} m)"
+            + (f"; {self.constraints.describe()}" if self.constraints is not None else "")
         )

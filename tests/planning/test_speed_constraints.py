@@ -1,0 +1,168 @@
+"""Operational speed limits: definitions, the DP (exact, against brute force), the GA (by repair)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from mute_console.acoustics.tl_field import AnalyticField
+from mute_console.errors import MuteError
+from mute_console.planning.speed import (
+    LinearWhales,
+    SpeedProblem,
+    StaticWhales,
+    make_lattice,
+    optimise_dp,
+    optimise_ga,
+)
+from mute_console.planning.speed.constraints import (
+    SpeedConstraints,
+    meets,
+    repair_profile,
+    speed_orders,
+    violations,
+)
+from mute_console.planning.speed.dp import constrained_dp_pass, make_order_lattice
+from mute_console.voyage import NM_M
+
+FIELD = AnalyticField()
+BENT = np.array([[0.0, 0.0], [5 * NM_M, 0.0], [5 * NM_M + 3 * NM_M * 0.6, 3 * NM_M * 0.8]])
+LIMITS = SpeedConstraints(max_change_kn_per_min=0.1, min_interval_min=10.0, max_orders=3)
+
+
+def _three_whales(limits: SpeedConstraints | None = LIMITS, n_legs: int = 20) -> SpeedProblem:
+    whales = LinearWhales(
+        xy_m=np.array([[2500.0, 700.0], [8000.0, -1200.0], [10_500.0, 3200.0]]),
+        velocity_m_s=np.array([[0.8, 0.3], [-0.5, 0.6], [0.0, -1.0]]),
+        depth_m=np.array([10.0, 30.0, 5.0]),
+    )
+    return SpeedProblem(
+        BENT, 0.8, n_legs, 6.0, 16.0, "bulker", 190.0, whales, FIELD, substeps=4, constraints=limits
+    )
+
+
+def _small(limits: SpeedConstraints) -> SpeedProblem:
+    """6 legs of 3.75 min over 6 km, one whale, a 0.86 kn lattice: every lattice profile can be listed."""
+    return SpeedProblem(
+        np.array([[0.0, 0.0], [6000.0, 0.0]]), 0.375, 6, 6.0, 12.0, "other", 200.0,
+        StaticWhales(np.array([[2500.0, 300.0]]), np.array([8.0])), FIELD, substeps=3, constraints=limits,
+        grid_step_m=100.0,
+    )  # fmt: skip
+
+
+# ---------------------------------------------------------------------------- definitions
+
+
+def test_a_ramp_in_one_direction_is_one_order() -> None:
+    c = SpeedConstraints(max_change_kn_per_min=0.1)
+    v = [10, 10, 10.7, 11.4, 12, 12, 12, 11, 11, 12]
+    orders = speed_orders(v, 420.0, c)  # 7 min legs: 0.7 kn per leg at most
+    assert [(o.first_leg, o.settled_leg, o.from_kn, o.to_kn) for o in orders] == [
+        (2, 4, 10, 12),
+        (7, 7, 12, 11),
+        (9, 9, 11, 12),
+    ]
+    assert violations(v, 420.0, c) == ["leg 7 changes speed by 1.000 kn, more than 0.700 kn in 7.0 min"]
+    held = SpeedConstraints(min_interval_min=15.0, max_orders=2)
+    problems = violations(v, 420.0, held)
+    assert problems[0] == "3 speed orders, more than 2"
+    assert problems[1] == "order at leg 9 comes 14.0 min after the previous one settled, less than 15 min"
+    assert not meets(v, 420.0, held) and meets([10.0] * 10, 420.0, held)
+
+
+def test_limits_are_checked_when_made() -> None:
+    with pytest.raises(MuteError, match="max_change_kn_per_min must be > 0"):
+        SpeedConstraints(max_change_kn_per_min=0.0)
+    with pytest.raises(MuteError, match="max_orders must be >= 0"):
+        SpeedConstraints(max_orders=-1)
+    assert not SpeedConstraints().active and SpeedConstraints(max_orders=0).active
+    assert SpeedConstraints(0.1, 30, 4).describe() == (
+        "at most 1 kn per 10 min, orders at least 30 min apart, at most 4 speed orders"
+    )
+
+
+def test_repair_meets_every_limit_the_bounds_and_the_distance() -> None:
+    rng = np.random.default_rng(3)
+    for limits in (LIMITS, SpeedConstraints(0.05), SpeedConstraints(None, 20, 2), SpeedConstraints(0.2, 0, 0)):
+        for _ in range(40):
+            v = rng.uniform(6, 16, 30)
+            total = 30 * rng.uniform(8, 14)
+            w = repair_profile(v, 300.0, limits, total, 6.0, 16.0)
+            assert not violations(w, 300.0, limits)
+            assert w.sum() == pytest.approx(total, abs=1e-9)
+            assert w.min() >= 6.0 - 1e-9 and w.max() <= 16.0 + 1e-9
+
+
+# ---------------------------------------------------------------------------- DP
+
+
+@pytest.mark.parametrize(
+    "limits",
+    [
+        SpeedConstraints(0.3),
+        SpeedConstraints(None, 0, 1),
+        SpeedConstraints(0.3, 8, 2),
+        SpeedConstraints(0.6, 12),
+        SpeedConstraints(None, 8, 2),
+        SpeedConstraints(0.1, 4, 1),
+    ],
+    ids=["rate", "one-order", "rate-hold-two", "rate-hold", "hold-two", "no-change-possible"],
+)
+def test_constrained_dp_is_the_brute_force_optimum(limits: SpeedConstraints) -> None:
+    p = _small(limits)
+    lat = make_lattice(p, speed_step_kn=1.0)
+    steps = np.array(list(itertools.product(range(lat.step_min, lat.step_max + 1), repeat=p.n_legs)))
+    steps = steps[steps.sum(axis=1) == lat.n_cells]
+    X = lat.speeds_kn(steps, p.dt_s)
+    ok = np.array([meets(x, p.dt_s, limits) for x in X])
+    assert ok.any()
+    brute = p.objective(X[ok]).min()
+    x, value = constrained_dp_pass(p, np.ones(1), lat, make_order_lattice(p, lat))
+    assert meets(x, p.dt_s, limits)
+    assert p.objective(x)[0] == pytest.approx(brute, abs=1e-9)
+    assert value == pytest.approx(p.energy(x)[0, 0], rel=1e-10)
+    r = optimise_dp(p, constrained_speed_step_kn=1.0)
+    assert r.info["termination"] == "exact" and r.j_s_db == pytest.approx(brute, abs=1e-9)
+    assert "polish_iterations" not in r.info  # the polish would break the orders
+
+
+def test_constrained_dp_meets_the_limits_for_several_whales_and_costs_something() -> None:
+    free = optimise_dp(_three_whales(None))
+    p = _three_whales()
+    r = optimise_dp(p)
+    assert p.is_feasible(r.speeds_kn)[0] and not p.constraint_violations(r.speeds_kn)
+    assert abs(r.distance_error_m) < 1e-6
+    assert len(speed_orders(r.speeds_kn, p.dt_s, LIMITS)) <= 3
+    assert r.j_s_db >= free.j_s_db - 1e-9
+    assert r.info["hold_legs"] == 5 and r.info["converged"]  # 10 min / 2.4 min legs
+    assert np.all(np.diff(r.j_s_history_db[1:]) <= 1e-9)  # majorise-minimise still descends
+
+
+def test_no_order_allowed_gives_the_constant_profile_when_it_is_on_the_lattice() -> None:
+    p = _small(SpeedConstraints(max_orders=0))
+    r = optimise_dp(p, constrained_speed_step_kn=1.0)
+    assert np.ptp(r.speeds_kn) == 0.0  # the MM start (constant speed) or a constant lattice profile
+    assert r.speeds_kn[0] == pytest.approx(p.mean_speed_kn)
+
+
+# ---------------------------------------------------------------------------- GA
+
+
+def test_ga_by_repair_meets_every_limit() -> None:
+    p = _three_whales()
+    r = optimise_ga(p, population=40, max_generations=15, ftol_db=0.0, seed=2)
+    assert p.is_feasible(r.speeds_kn)[0], p.constraint_violations(r.speeds_kn)
+    assert abs(r.distance_error_m) < 1e-6
+    dp = optimise_dp(p)
+    assert dp.j_s_db <= r.j_s_db + 0.05  # the exact DP is not beaten by much (lattice 0.25 kn)
+
+
+def test_every_ga_individual_is_repaired() -> None:
+    from mute_console.planning.speed import GASettings, GASpeedOptimiser
+
+    p = _three_whales()
+    ga = GASpeedOptimiser(p, GASettings(population=30, max_generations=3, seed=0))
+    ga.run()
+    assert ga.X is not None and p.is_feasible(ga.X).all()

@@ -21,7 +21,6 @@ from mute_console.data.seabed import Seabed
 from mute_console.errors import MuteError
 from mute_console.planning.echo_slowdown import DepartureUtc, EchoSlowdown
 
-
 if TYPE_CHECKING:
     from mute_console.planning.speed.constraints import SpeedConstraints
 
@@ -240,7 +239,8 @@ class Scenario(_Model):
     optimizer: OptimizerSettings = Field(default_factory=OptimizerSettings)
     baseline: Baseline
     speed_orders: SpeedOrders | None = Field(
-        None, description="operational limits on the planned speeds (rate, order spacing and count); off if absent"
+        None,
+        description="operational limits on the planned speeds (rate, order spacing and count); off if absent",
     )
     path: Path | None = Field(None, exclude=True, description="file the scenario was read from")
 

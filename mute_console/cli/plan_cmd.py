@@ -5,10 +5,14 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import sys
 from pathlib import Path
 
 from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
+from mute_console.errors import MuteError
+from mute_console.io.exports import write_exports
 from mute_console.outputs import atomic_path, check_output_dir
+from mute_console.planning.schedule import Schedule, schedule_for_plan
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -22,6 +26,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     parser.add_argument("--out", default=None, help="folder for plan.json, plan.csv and plan.png")
     parser.add_argument("--no-progress", action="store_true", help="no optimiser progress bar on stderr")
+    parser.add_argument(
+        "--schedule", choices=("csv", "json"), default=None,
+        help="print the per-waypoint schedule (position, leg NM, course, speed kn, ETA UTC, exposure share)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--export", type=_formats, default=None, metavar="rtz,gpx",
+        help="with --out: also write DIR/plan.rtz (IEC 61174 RTZ 1.1, for ECDIS) and/or DIR/plan.gpx",
+    )  # fmt: skip
     add_tl_flags(parser)
     add_json_flag(parser)
     parser.set_defaults(func=_plan)
@@ -32,14 +44,19 @@ def _plan(args: argparse.Namespace) -> int:
     from mute_console.plots.voyage import plot_voyages
     from mute_console.scenario import load_scenario
 
+    if args.export and not args.out:
+        raise MuteError("--export needs --out DIR (the folder for plan.rtz / plan.gpx)")
     out = check_output_dir(args.out) if args.out else None
     scenario = load_scenario(args.scenario)
 
     field = tl_field_from_args(args, scenario.environment.source_depth_m)
     plan = plan_scenario(scenario, field=field, optimizer=args.optimizer, progress=not args.no_progress)
     summary = plan.summary()
+    schedule = schedule_for_plan(plan)
     if out is not None:
-        _write_plan(plan, out)
+        _write_plan(plan, out, schedule)
+        if args.export:
+            summary["exports"] = write_exports(plan, schedule, out, args.export)
         from mute_console.data.environment import load_environment
 
         figure = out / "plan.png"
@@ -54,7 +71,12 @@ def _plan(args: argparse.Namespace) -> int:
             )  # fmt: skip
         summary["figure"] = str(figure)
     if args.json:
+        if args.schedule:
+            summary["schedule"] = schedule.to_dict()
         print_json(summary)
+        return 0
+    if args.schedule:
+        sys.stdout.write(schedule.to_csv() if args.schedule == "csv" else schedule.to_json())
         return 0
     b, o = summary["baseline"], summary["optimal"]
     route = f"route {plan.route.planner} {plan.route.length_nm:.2f} NM"
@@ -69,8 +91,17 @@ def _plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_plan(plan: object, out: Path) -> None:
-    """plan.json (summary + per-leg data) and plan.csv (one row per leg), written atomically."""
+def _formats(text: str) -> tuple[str, ...]:
+    from mute_console.io.exports import parse_formats
+
+    try:
+        return parse_formats(text)
+    except MuteError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--export: ")) from None
+
+
+def _write_plan(plan: object, out: Path, schedule: Schedule | None = None) -> None:
+    """plan.json (summary + per-leg data + schedule) and plan.csv (one row per leg), written atomically."""
     from mute_console.data.geo import utm_to_latlon
     from mute_console.planning.plan import Plan
 
@@ -91,6 +122,8 @@ def _write_plan(plan: object, out: Path) -> None:
         for i in range(v.n_legs)
     ]
     doc = {**plan.summary(), "legs": legs}
+    if schedule is not None:
+        doc["schedule"] = schedule.to_dict()
     with atomic_path(out / "plan.json") as tmp:
         tmp.write_text(json.dumps(doc, indent=2))
     with atomic_path(out / "plan.csv") as tmp, tmp.open("w", newline="") as fh:

@@ -112,7 +112,9 @@ class Plan:
 
         return {
             "limits": limits.to_dict() if limits is not None else None,
-            "description": limits.describe() if limits is not None else "no operational limits (as the paper)",
+            "description": limits.describe()
+            if limits is not None
+            else "no operational limits (as the paper)",
             "baseline": profile(self.baseline),
             "optimal": profile(self.optimal),
         }

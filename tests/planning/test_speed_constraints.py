@@ -85,7 +85,12 @@ def test_limits_are_checked_when_made() -> None:
 
 def test_repair_meets_every_limit_the_bounds_and_the_distance() -> None:
     rng = np.random.default_rng(3)
-    for limits in (LIMITS, SpeedConstraints(0.05), SpeedConstraints(None, 20, 2), SpeedConstraints(0.2, 0, 0)):
+    for limits in (
+        LIMITS,
+        SpeedConstraints(0.05),
+        SpeedConstraints(None, 20, 2),
+        SpeedConstraints(0.2, 0, 0),
+    ):
         for _ in range(40):
             v = rng.uniform(6, 16, 30)
             total = 30 * rng.uniform(8, 14)

@@ -31,6 +31,7 @@ Give the ship's own value in the scenario when it is known.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -147,7 +148,7 @@ def violations(speeds_kn: ArrayLike, dt_s: float, constraints: SpeedConstraints)
     if constraints.max_orders is not None and len(orders) > constraints.max_orders:
         out.append(f"{len(orders)} speed orders, more than {constraints.max_orders}")
     hold = constraints.hold_legs(dt_s)
-    for a, b in zip(orders, orders[1:], strict=False):
+    for a, b in itertools.pairwise(orders):
         if b.first_leg - a.settled_leg < hold:
             out.append(
                 f"order at leg {b.first_leg} comes {(b.first_leg - a.settled_leg) * dt_s / 60:.1f} min "

@@ -32,9 +32,10 @@ Operational constraints (:mod:`.constraints`: rate, speed orders, minimum time
 between orders, maximum number of orders). The state grows to
 ``(cell, previous step, orders used, mode)`` with ``mode`` the legs held at the
 settled speed (1 .. ceil(T / dt), capped) or "the speed rose / fell at the last
-boundary" (an order running, which a further change the same way continues): :func:`_constrained_step` is one backward step
-over it. Every limit is met exactly on the lattice (the rate as the largest
-whole number of lattice steps within ``a dt``), so each pass is the exact
+boundary" (an order running, which a further change the same way continues):
+:func:`_constrained_step` is one backward step over it. Every limit is met
+exactly on the lattice (the rate as the largest whole number of lattice steps
+within ``a dt``), so each pass is the exact
 lattice optimum of its weighted energy; the majorise-minimise loop is
 unchanged. The dimensions that no limit needs are dropped (no order limit: no
 count; no hold and no count: no mode). The lattice step defaults to
@@ -286,7 +287,9 @@ def make_order_lattice(problem: SpeedProblem, lat: Lattice) -> OrderLattice:
     assert c is not None
     n_steps = lat.step_max - lat.step_min
     step_kn = c.max_step_kn(problem.dt_s)
-    max_step = n_steps if not math.isfinite(step_kn) else min(n_steps, int(step_kn / lat.speed_step_kn + 1e-9))
+    max_step = (
+        n_steps if not math.isfinite(step_kn) else min(n_steps, int(step_kn / lat.speed_step_kn + 1e-9))
+    )
     limited = c.max_orders is not None
     hold = c.hold_legs(problem.dt_s) if c.min_interval_min > 0 else 1
     ramps = limited or hold > 1
@@ -294,7 +297,9 @@ def make_order_lattice(problem: SpeedProblem, lat: Lattice) -> OrderLattice:
 
 
 @nb.njit(cache=True)
-def _transition(m: int, d: int, k: int, hold: int, max_step: int, ramps: bool, limited: bool) -> tuple[int, int]:
+def _transition(
+    m: int, d: int, k: int, hold: int, max_step: int, ramps: bool, limited: bool
+) -> tuple[int, int]:
     """Next (orders used, mode) after changing the lattice step by ``d`` in mode ``m``; (-1, -1): not allowed.
 
     Modes: ``0 .. hold-1`` = held 1 .. hold legs (the last one means "free to order"), ``hold`` = the
@@ -408,7 +413,8 @@ def _leg_cost_matrix(
     fine: NDArray[np.float64], o: NDArray[np.intp], fr: NDArray[np.float64], factor: NDArray[np.float64],
     n_rows: int,
 ) -> NDArray[np.float64]:  # fmt: skip
-    """The leg cost (uPa^2 s) from each of ``n_rows`` cells for each step, (n_rows, n_steps) (as leg_costs)."""
+    """The leg cost (uPa^2 s) from each of ``n_rows`` cells for each step, (n_rows, n_steps)
+    (as :func:`leg_costs`)."""
     n_k, n_steps = o.shape
     out = np.zeros((n_rows, n_steps))
     for j in range(n_steps):
@@ -453,7 +459,8 @@ def constrained_dp_pass(
             break
         out = np.empty((hi - lo + 1, n_a, n_k, n_m))
         pol = np.zeros((hi - lo + 1, n_a, n_k, n_m - top), dtype=np.int8 if ol.max_step <= 127 else np.int16)
-        # orders given before leg i: the k-th starts at boundary >= 1 + (k - 1) hold, so k <= 1 + (i - 2) / hold
+        # orders given before leg i: the k-th starts at boundary >= 1 + (k - 1) hold,
+        # so k <= 1 + (i - 2) / hold
         k_max = n_k - 1 if not limited else min(n_k - 1, 0 if i < 2 else 1 + (i - 2) // ol.hold)
         _constrained_step(cost, first_next, value, ol.hold, ol.max_step, ol.ramps, limited, k_max, out, pol)
         policies[i] = pol

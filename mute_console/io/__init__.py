@@ -1,0 +1,1 @@
+"""Files the product exchanges with other systems: route exports for the bridge (RTZ, GPX)."""

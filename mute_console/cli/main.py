@@ -33,6 +33,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "mute_console.cli.scenario_cmd",
     "mute_console.cli.run_cmd",
     "mute_console.cli.plan_cmd",
+    "mute_console.cli.tradeoff_cmd",
     "mute_console.cli.report_cmd",
     "mute_console.cli.hindcast_cmd",
     "mute_console.cli.whales_cmd",

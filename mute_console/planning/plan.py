@@ -187,8 +187,12 @@ def plan_scenario(
     on_progress: ProgressFn | None = None,
     cancelled: Callable[[], bool] | None = None,
     reuse: Plan | None = None,
+    route: RoutePlan | None = None,
 ) -> Plan:
     """Plan ``scenario``: route with BIT* (or the locked baseline track), speeds with GA or DP.
+
+    ``route``: sail this route instead of planning one (the ETA trade-off keeps the route planned at
+    the scenario's ETA; for a fixed-route scenario it is the same route either way).
 
     ``progress`` shows the GA's progress bar on stderr. ``on_progress(fraction, message)`` is
     told each stage (baseline and whales 0 %, route 5 %, speed tables 25 %, speed optimiser
@@ -237,7 +241,10 @@ def plan_scenario(
 
     report(0.05, "planning the route (BIT*)" if scenario.voyage.route == "free" else "fixed route")
     t = time.perf_counter()
-    route = reuse.route if what_if and reuse is not None else route_for_scenario(scenario, env, field, whales)
+    if route is None:
+        route = (
+            reuse.route if what_if and reuse is not None else route_for_scenario(scenario, env, field, whales)
+        )
     timings["route_s"] = time.perf_counter() - t
     check()
 

@@ -7,8 +7,16 @@ current, previous and pinned plans with one fixed reference baseline
 (kn), broadband received level per whale (dB re 1 uPa, with the reference
 thresholds dashed) and cumulative SEL per whale (dB re 1 uPa^2 h), against
 time (h). "No path" samples are gaps, axes span the real levels only, and
-hovering one chart shows the same time on all three (a synced cursor). The
-charts are rebuilt when the voyage changes, not while scrubbing.
+hovering one chart shows the same time on all three (a synced cursor).
+The charts are rebuilt when the voyage changes, not while scrubbing.
+
+ETA trade-off (a folder of this panel): "Compute" plans the what-if scenario
+with the exact DP at every ETA of its ETA +- 2 h, every 30 min
+(:class:`~mute_console.console.tradeoff_job.TradeoffJob`), and draws optimal
+and baseline J_s and the fuel estimate against the ETA, the knee named above.
+viser's charts report no clicks on a point, so a point is picked from the ETA
+dropdown (the curve's feasible ETAs) and "Plan this ETA" sets that ETA and
+shows the trade-off's own plan for it (the point on the curve, at once).
 """
 
 from __future__ import annotations
@@ -22,7 +30,9 @@ from numpy.typing import NDArray
 
 from mute_console.console.levels import REFERENCE_LEVELS, as_gaps, axis_range_db, heard
 from mute_console.console.series import ResultSeries
+from mute_console.console.tradeoff_job import TradeoffJob
 from mute_console.errors import MuteError
+from mute_console.planning.tradeoff import Tradeoff
 
 if TYPE_CHECKING:
     from scene.app import ConsoleApp
@@ -127,6 +137,56 @@ CHART_TITLES: dict[str, tuple[str, str]] = {
 }
 
 
+def tradeoff_markdown(job: TradeoffJob) -> str:
+    """The trade-off's state, and when done its knee and the scenario's point."""
+    st = job.status
+    if st.state == "running":
+        return f"computing ({st.progress * 100:.0f} %): {st.message}"
+    if st.state != "done" or job.result is None:
+        head = {"failed": "**failed:** "}.get(st.state, "")
+        text = f"{head}{st.message}" if st.message else ""
+        return text or "*exact DP at the scenario's ETA ± 2 h, every 30 min: press Compute*"
+    t = job.result
+    own = next((p for p in t.points if p.scenario_eta), None)
+    lines = [f"{st.message}; route {t.route_nm:.1f} NM, propagation {t.propagation}"]
+    if own is not None and own.feasible:
+        lines.append(
+            f"scenario ETA {own.eta_h:g} h: J_s {own.j_s_db:.2f} dB (baseline {own.baseline_j_s_db:.2f}), "
+            f"fuel ≈ {own.fuel_t:.1f} t (baseline {own.baseline_fuel_t:.1f} t)"
+        )
+    if t.knee is not None:
+        k = t.knee
+        lines.append(f"**knee: ETA {k.eta_h:g} h**, J_s {k.j_s_db:.2f} dB, {k.mean_speed_kn:.1f} kn mean")
+    bad = [p for p in t.points if not p.feasible]
+    if bad:
+        lines.append(f"infeasible: {', '.join(f'{p.eta_h:g} h' for p in bad)}")
+    lines.append("*fuel: admiralty-coefficient estimate with class defaults*")
+    return "  \n".join(lines)
+
+
+def tradeoff_chart(t: Tradeoff) -> tuple[tuple[NDArray[np.float64], ...], tuple[dict[str, Any], ...]]:
+    """(data, series) of the trade-off chart: J_s optimal and baseline (dB), fuel (t), against ETA (h)."""
+    ok = sorted(t.feasible(), key=lambda p: p.eta_h)
+    data = (
+        np.array([p.eta_h for p in ok], float),
+        np.array([p.j_s_db for p in ok], float),
+        np.array([p.baseline_j_s_db for p in ok], float),
+        np.array([p.fuel_t for p in ok], float),
+    )
+    series = (
+        {"label": "ETA (h)"},
+        {
+            "label": "J_s optimal (dB)",
+            "stroke": VOYAGE_COLOURS["optimal"],
+            "width": 2,
+            "points": {"show": True},
+        },
+        {"label": "J_s baseline (dB)", "stroke": VOYAGE_COLOURS["baseline"], "width": 1.5, "dash": [6, 4]},
+        {"label": "fuel optimal (t)", "stroke": "#f59f00", "width": 1.5, "scale": "t"},
+    )
+    return data, series
+
+
 @dataclass
 class ResultsPanel:
     folder: viser.GuiFolderHandle
@@ -135,6 +195,8 @@ class ResultsPanel:
     pin: viser.GuiButtonHandle
     legend: viser.GuiHtmlHandle
     charts: dict[str, viser.GuiUplotHandle] = field(default_factory=dict)
+    tradeoff: dict[str, Any] = field(default_factory=dict)
+    """The trade-off folder's elements (``status``, ``compute``, ``eta``, ``plan``, ``chart``) and ``job``."""
 
 
 def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
@@ -145,7 +207,74 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
             history = server.gui.add_markdown(session.history.markdown())
             pin = server.gui.add_button("Pin current plan", hint="keep it in the history for comparison")
         legend = server.gui.add_html("", order=0.2)
+        with server.gui.add_folder("ETA trade-off", order=0.15, expand_by_default=False) as t_folder:
+            t_status = server.gui.add_markdown("")
+            t_compute = server.gui.add_button(
+                "Compute trade-off", hint="exact DP at the scenario's ETA ± 2 h, every 30 min (minutes)"
+            )
+            t_eta = server.gui.add_dropdown("ETA (h)", ["-"], initial_value="-", disabled=True)
+            t_plan = server.gui.add_button("Plan this ETA", disabled=True, hint="set this ETA and replan")
     panel = ResultsPanel(folder, table, history, pin, legend)
+    job = TradeoffJob(session)
+    panel.tradeoff = {"status": t_status, "compute": t_compute, "eta": t_eta, "plan": t_plan, "chart": None}
+    panel.tradeoff["job"] = job
+    t_status.content = tradeoff_markdown(job)
+
+    def show_tradeoff(j: TradeoffJob) -> None:
+        t_status.content = tradeoff_markdown(j)
+        t_compute.disabled = j.running
+        if j.status.state != "done" or j.result is None:
+            return
+        ok = sorted(j.result.feasible(), key=lambda p: p.eta_h)
+        if not ok:
+            return
+        options = [f"{p.eta_h:g}" for p in ok]
+        t_eta.options = options
+        knee = j.result.knee
+        t_eta.value = f"{knee.eta_h:g}" if knee is not None else options[0]
+        t_eta.disabled = t_plan.disabled = False
+        if panel.tradeoff["chart"] is not None:
+            panel.tradeoff["chart"].remove()
+        data, series = tradeoff_chart(j.result)
+        with t_folder:
+            panel.tradeoff["chart"] = server.gui.add_uplot(
+                data, series, title="J_s and fuel against ETA",  # type: ignore[arg-type]
+                scales={"x": {"time": False}, "t": {"auto": True}},
+                axes=(
+                    {"label": "ETA (h)"},
+                    {"label": "dB re 1 uPa² h"},
+                    {"scale": "t", "side": 1, "label": "t"},
+                ),
+                aspect=1.4, order=5.0,
+            )  # fmt: skip
+
+    job.on_change(show_tradeoff)
+
+    @t_compute.on_click
+    def _(event: viser.GuiEvent) -> None:
+        client = event.client.client_id if event.client is not None else None
+        ok = job.start()
+        session.audit.record(client, "trade-off", "started" if ok else "refused", job.status.message)
+
+    @t_plan.on_click
+    def _(event: viser.GuiEvent) -> None:
+        client = event.client.client_id if event.client is not None else None
+        try:
+            eta = float(t_eta.value)
+        except ValueError:
+            return
+        result = job.result
+        chosen = (
+            None
+            if result is None
+            else next((p for e, p in result.plans.items() if abs(e - eta) < 1e-9), None)
+        )
+        if chosen is None or session.mode != "plan" or not session.set_constraints(client, eta_h=eta):
+            return
+        session.state.set_plan(chosen)
+        session.audit.record(
+            client, "trade-off", "planned", f"ETA {eta:g} h: J_s {chosen.optimal_exposure.j_s_db:.2f} dB"
+        )
 
     @pin.on_click
     def _(event: viser.GuiEvent) -> None:

@@ -9,6 +9,12 @@ shared state's constraints: a good value is applied once typing has settled
 shows here. A line under the fields says what the plan on screen was
 planned with, and marks the fields "not applied" while they differ from it.
 Replan runs in the background; Cancel stops it at once.
+
+Speed orders: the operational limits of the speed profile (fastest change in
+kn per 10 min, minimum time between orders in min, maximum number of orders;
+an empty field is no limit), applied at Replan when "Limit speed orders" is
+ticked, and dropped when it is not (the paper's free profile). The DP meets
+them exactly, the GA by repair.
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
-from mute_console.console.what_if_input import fmt, read_what_if
+from mute_console.console.what_if_input import fmt, read_speed_orders, read_what_if
 from mute_console.sim.state import Constraints, ReplanStatus
 
 if TYPE_CHECKING:
@@ -61,6 +67,14 @@ class WhatIfPanel:
     cancel: viser.GuiButtonHandle
     progress: viser.GuiProgressBarHandle
     status: viser.GuiMarkdownHandle
+    orders_on: viser.GuiCheckboxHandle | None = None
+    orders: dict[str, viser.GuiTextHandle] | None = None
+
+
+def speed_orders_text(sc: Any) -> str:
+    """The scenario's speed-order limits in words."""
+    limits = sc.speed_constraints() if sc is not None else None
+    return limits.describe() if limits is not None else "free (as the paper)"
 
 
 def status_markdown(status: ReplanStatus) -> str:
@@ -89,6 +103,7 @@ def applied_markdown(plan: Any, c: Constraints | None, optimizer: str | None, mo
         ),
         "speed optimiser": (sc.optimizer.speed_optimizer.upper(), optimizer.upper() if optimizer else None),
         "whale model": (sc.whales.motion, motion),
+        "speed orders": (speed_orders_text(sc), None),
     }
     text = "plan on screen: " + ", ".join(f"{k} {v[0]}" for k, v in shown.items())
     pending = [f"{k} {v[1]}" for k, v in shown.items() if v[1] is not None and v[1] != v[0]]
@@ -112,6 +127,21 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
         whale_model = server.gui.add_dropdown(
             "Whale model", list(WHALE_MODELS), initial_value="scenario's own"
         )
+        with server.gui.add_folder("Speed orders", expand_by_default=False):
+            orders_on = server.gui.add_checkbox(
+                "Limit speed orders", False, hint="plan a profile the bridge can sail (applied at Replan)"
+            )
+            orders = {
+                "max_change_kn_per_10min": server.gui.add_text(
+                    "Max change (kn/10 min)", "1", hint="fastest speed change; empty: no limit"
+                ),
+                "min_interval_min": server.gui.add_text(
+                    "Min between orders (min)", "30", hint="hold each ordered speed this long; empty: none"
+                ),
+                "max_orders": server.gui.add_text(
+                    "Max orders", "8", hint="speed orders after departure; empty: any"
+                ),
+            }
         input_status = server.gui.add_markdown("")
         applied = server.gui.add_markdown("")
         replan = server.gui.add_button("Replan", color="green", hint="plan the voyage with these settings")
@@ -120,7 +150,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
         status = server.gui.add_markdown(status_markdown(state.replan))
     panel = WhatIfPanel(
         eta, speed_min, speed_max, planner, budget, whale_model, input_status, applied, replan, cancel,
-        progress, status,
+        progress, status, orders_on, orders,
     )  # fmt: skip
 
     fields = {"eta_h": eta, "speed_min_kn": speed_min, "speed_max_kn": speed_max}
@@ -183,6 +213,17 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     for handle in texts.values():
         handle.on_update(on_field)
 
+    def read_orders() -> str:
+        """Put the speed-order settings into the planner options; why not, if they do not read."""
+        if not orders_on.value:
+            session.options.speed_orders = "off"
+            return ""
+        values, problems = read_speed_orders({k: h.value for k, h in orders.items()})
+        if problems:
+            return "; ".join(problems)
+        session.options.speed_orders = values
+        return ""
+
     def sync_options() -> None:
         session.options.optimizer = PLANNERS[planner.value]  # type: ignore[assignment]
         session.options.whale_motion = WHALE_MODELS[whale_model.value]  # type: ignore[assignment]
@@ -206,8 +247,9 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     def _(event: viser.GuiEvent) -> None:
         client = event.client.client_id if event.client is not None else None
         last_client[0] = client
-        problem = apply_fields()
+        problem = apply_fields() or read_orders()
         if problem:
+            input_status.content = input_markdown(problem)
             session.audit.record(client, "replan", "refused", problem)
             state.notify("error", f"not replanned: {problem}")
             return
@@ -232,6 +274,16 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     def show_scenario(_topic: str, sc: Any) -> None:
         if sc is not None:
             budget.value = fmt(float(sc.optimizer.time_budget_s))
+            limits = sc.speed_constraints()
+            orders_on.value = limits is not None
+            if limits is not None:
+                rate = limits.max_change_kn_per_min
+                orders["max_change_kn_per_10min"].value = "" if rate is None else fmt(rate * 10)
+                orders["min_interval_min"].value = (
+                    fmt(limits.min_interval_min) if limits.min_interval_min else ""
+                )
+                orders["max_orders"].value = "" if limits.max_orders is None else str(limits.max_orders)
+            session.options.speed_orders = None  # the scenario's own until Replan reads the fields
             sync_options()
 
     state.subscribe("constraints", show_constraints)

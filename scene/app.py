@@ -33,6 +33,7 @@ PANELS: tuple[str, ...] = (
     "panels.timeline",
     "panels.view",
     "panels.results",
+    "panels.schedule",
     "panels.live",
     "panels.history",
 )

@@ -53,6 +53,8 @@ class WhatIf:
     whale_count: int | None = None
     """Whales sampled from the density model (ignored for fixed whales)."""
     whale_seed: int | None = None
+    speed_orders: dict[str, Any] | Literal["off"] | None = None
+    """Operational speed limits (the scenario's ``speed_orders`` fields), ``"off"`` to drop them."""
 
     @classmethod
     def from_constraints(cls, c: Constraints | None, **options: Any) -> WhatIf:
@@ -78,6 +80,8 @@ def scenario_with(scenario: Scenario, what_if: WhatIf) -> Scenario:
         doc["optimizer"]["time_budget_s"] = float(w.time_budget_s)
     if w.whale_motion is not None:
         doc["whales"]["motion"] = w.whale_motion
+    if w.speed_orders is not None:
+        doc["speed_orders"] = None if w.speed_orders == "off" else dict(w.speed_orders)
     if doc["whales"]["source"] == "kde":
         if w.whale_count is not None:
             doc["whales"]["count"] = int(w.whale_count)

@@ -76,6 +76,8 @@ class PlannerOptions:
     """None: the scenario's own (``optimizer.speed_optimizer``)."""
     time_budget_s: float | None = None
     whale_motion: WhaleMotion | None = None
+    speed_orders: dict[str, Any] | Literal["off"] | None = None
+    """Operational speed limits (scenario ``speed_orders`` fields), ``"off"``, or None: the scenario's."""
 
 
 class _PlanPlayback:
@@ -212,6 +214,7 @@ class ConsoleSession:
             optimizer=o.optimizer,
             time_budget_s=o.time_budget_s,
             whale_motion=o.whale_motion,
+            speed_orders=o.speed_orders,
         )
         return scenario_with(sc, what_if)
 

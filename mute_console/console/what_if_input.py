@@ -98,3 +98,50 @@ def read_what_if(texts: dict[str, str]) -> WhatIfInput:
         )
         del out.values["speed_max_kn"]
     return out
+
+
+SPEED_ORDER_WORDS: dict[str, tuple[str, str, float, float]] = {
+    "max_change_kn_per_10min": ("fastest speed change", "kn per 10 min", 0.01, 100.0),
+    "min_interval_min": ("minimum time between speed orders", "min", 0.0, 1440.0),
+    "max_orders": ("maximum number of speed orders", "orders", 0.0, 1000.0),
+}
+"""Speed-order field: (words, unit, lowest, highest); an empty field means no limit."""
+
+
+def read_speed_orders(texts: dict[str, str]) -> tuple[dict[str, float | int | None], list[str]]:
+    """The typed speed-order limits as the scenario's ``speed_orders`` fields, and the problems.
+
+    The rate is typed per 10 min (as a bridge says it) and stored per minute; an empty field
+    means no limit; the number of orders must be a whole number. Nothing is clamped.
+    """
+    values: dict[str, float | int | None] = {
+        "max_change_kn_per_min": None,
+        "min_interval_min": 0.0,
+        "max_orders": None,
+    }
+    problems: list[str] = []
+    for name, text in texts.items():
+        words, unit, lo, hi = SPEED_ORDER_WORDS[name]
+        t = str(text).strip().replace(",", ".")
+        if not t:
+            continue
+        try:
+            value = float(t)
+        except ValueError:
+            problems.append(
+                f"{words} must be a number of {unit}, or empty for no limit; “{t}” is not a number"
+            )
+            continue
+        if not math.isfinite(value) or value < lo or value > hi:
+            problems.append(f"{words} must be between {fmt(lo)} and {fmt(hi)} {unit}; you typed {fmt(value)}")
+            continue
+        if name == "max_orders":
+            if value != int(value):
+                problems.append(f"{words} must be a whole number; you typed {fmt(value)}")
+                continue
+            values["max_orders"] = int(value)
+        elif name == "max_change_kn_per_10min":
+            values["max_change_kn_per_min"] = value / 10.0
+        else:
+            values["min_interval_min"] = value
+    return values, problems

@@ -123,6 +123,8 @@ class Tradeoff:
     fuel_model: FuelModel
     propagation: str
     notes: dict[str, str] = field(default_factory=dict)
+    plans: dict[float, Plan] = field(default_factory=dict, repr=False, compare=False)
+    """The plan of each feasible ETA (h), for showing a point (not in :meth:`to_dict`)."""
 
     def feasible(self) -> list[TradeoffPoint]:
         return [p for p in self.points if p.feasible]
@@ -226,11 +228,13 @@ def eta_tradeoff(
     report(0, f"planning {scenario.name} at its ETA {own:g} h")
     base = plan_scenario(scenario, env, field, optimizer="dp")
     points: list[TradeoffPoint] = []
+    plans: dict[float, Plan] = {}
     for i, eta in enumerate(etas, start=1):
         if cancelled is not None and cancelled():
             raise PlanCancelled("trade-off cancelled")
         if abs(eta - own) < 1e-9:
             points.append(_point(base, fuel, True))
+            plans[eta] = base
             continue
         report(i, f"ETA {eta:g} h ({i} of {len(etas)})")
         try:
@@ -240,11 +244,13 @@ def eta_tradeoff(
             points.append(TradeoffPoint(eta_h=eta, feasible=False, reason=str(exc)))
             continue
         points.append(_point(plan, fuel, False))
+        plans[eta] = plan
     report(len(etas) + 1, "done")
     notes = {
         "route": f"{base.route.planner} route planned at the scenario's ETA, kept for every ETA",
         "fuel": "estimate: admiralty coefficient and class defaults, not the ship's own data",
     }
     return Tradeoff(
-        scenario.name, own, base.route.length_nm, tuple(points), knee_point(points), fuel, field.name, notes
-    )
+        scenario.name, own, base.route.length_nm, tuple(points), knee_point(points), fuel, field.name, notes,
+        plans,
+    )  # fmt: skip

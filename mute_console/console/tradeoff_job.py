@@ -1,0 +1,115 @@
+"""The ETA trade-off for the console, computed in a background thread (no viser here).
+
+:class:`TradeoffJob` runs :func:`~mute_console.planning.tradeoff.eta_tradeoff`
+on the what-if scenario of a :class:`~mute_console.console.session.ConsoleSession`
+(exact DP at each ETA of the scenario's ETA +- 2 h, every 30 min by default)
+and tells its listeners about progress and the result. It waits for a running
+replan to finish first, so the two never plan at once.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from mute_console.errors import MuteError
+from mute_console.planning.plan import PlanCancelled
+from mute_console.planning.tradeoff import Tradeoff, eta_grid, eta_tradeoff
+
+if TYPE_CHECKING:
+    from mute_console.console.session import ConsoleSession
+
+log = logging.getLogger(__name__)
+
+HALF_RANGE_H = 2.0
+STEP_MIN = 30.0
+
+
+@dataclass(frozen=True)
+class TradeoffStatus:
+    state: str
+    """``idle``, ``running``, ``done``, ``failed`` or ``cancelled``."""
+    progress: float = 0.0
+    message: str = ""
+
+
+class TradeoffJob:
+    """One trade-off computation at a time for a console session."""
+
+    def __init__(self, session: ConsoleSession) -> None:
+        self.session = session
+        self.status = TradeoffStatus("idle")
+        self.result: Tradeoff | None = None
+        self._thread: threading.Thread | None = None
+        self._cancel = threading.Event()
+        self._listeners: list[Callable[[TradeoffJob], None]] = []
+
+    def on_change(self, callback: Callable[[TradeoffJob], None]) -> None:
+        self._listeners.append(callback)
+
+    def _set(self, status: TradeoffStatus) -> None:
+        self.status = status
+        for cb in list(self._listeners):
+            try:
+                cb(self)
+            except Exception:
+                log.exception("trade-off listener failed")
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def start(self, half_range_h: float = HALF_RANGE_H, step_min: float = STEP_MIN) -> bool:
+        """Start computing (False if one runs already or there is no scenario)."""
+        if self.running:
+            return False
+        try:
+            scenario = self.session.planning_scenario()
+        except MuteError as exc:
+            self._set(TradeoffStatus("failed", 0.0, str(exc)))
+            return False
+        own = scenario.voyage.eta_h
+        etas = eta_grid(max(0.25, own - half_range_h), own + half_range_h, step_min)
+        self._cancel.clear()
+
+        def run() -> None:
+            self.session.replanner.wait()
+            try:
+                result = eta_tradeoff(
+                    scenario, etas, self.session.env, self.session.field,
+                    on_progress=lambda f, m: self._set(TradeoffStatus("running", f, m)),
+                    cancelled=self._cancel.is_set,
+                )  # fmt: skip
+            except PlanCancelled:
+                self._set(TradeoffStatus("cancelled", 0.0, "trade-off cancelled"))
+                return
+            except MuteError as exc:
+                self._set(TradeoffStatus("failed", 0.0, str(exc)))
+                return
+            except Exception as exc:  # a bug: say so, keep the console up
+                log.exception("trade-off failed")
+                self._set(TradeoffStatus("failed", 0.0, f"internal error: {type(exc).__name__}: {exc}"))
+                return
+            self.result = result
+            ok = len(result.feasible())
+            self._set(TradeoffStatus("done", 1.0, f"{ok} of {len(result.points)} ETAs feasible"))
+
+        self._set(TradeoffStatus("running", 0.0, f"{len(etas)} ETAs from {etas[0]:g} to {etas[-1]:g} h"))
+        self._thread = threading.Thread(target=run, name="mute-tradeoff", daemon=True)
+        self._thread.start()
+        return True
+
+    def cancel(self) -> bool:
+        if not self.running:
+            return False
+        self._cancel.set()
+        return True
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        t = self._thread
+        if t is not None:
+            t.join(timeout_s)
+        return not self.running

@@ -171,3 +171,46 @@ def test_every_ga_individual_is_repaired() -> None:
     ga = GASpeedOptimiser(p, GASettings(population=30, max_generations=3, seed=0))
     ga.run()
     assert ga.X is not None and p.is_feasible(ga.X).all()
+
+
+# ---------------------------------------------------------------------------- scenario and console input
+
+
+def test_scenario_speed_orders_are_validated_in_plain_words() -> None:
+    from mute_console.paths import SCENARIOS_DIR
+    from mute_console.planning.plan import speeds_only_change
+    from mute_console.scenario import ScenarioError, load_scenario, parse_scenario
+
+    base = load_scenario(SCENARIOS_DIR / "C1M2.yaml")
+    assert base.speed_constraints() is None  # the paper's cases: no limits
+    doc = base.model_dump(mode="json")
+    doc["speed_orders"] = {"min_interval_min": 30, "max_orders": 8}
+    limited = parse_scenario(doc)
+    assert limited.speed_constraints() == SpeedConstraints(0.1, 30.0, 8)  # 'auto' rate: 1 kn per 10 min
+    assert speeds_only_change(base, limited)  # a what-if on the orders keeps the route
+    doc["speed_orders"] = {"max_change_kn_per_min": "fast", "max_orders": -1, "extra": 1}
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(doc)
+    assert err.value.problems == [
+        "speed_orders.max_change_kn_per_min: must be a number of kn per minute, 'auto' or null, got 'fast'",
+        "speed_orders.max_orders: Input should be greater than or equal to 0",
+        "speed_orders.extra: unknown field",
+    ]
+
+
+def test_console_speed_order_fields_read_as_typed() -> None:
+    from mute_console.console.what_if_input import read_speed_orders
+
+    values, problems = read_speed_orders(
+        {"max_change_kn_per_10min": "1,5", "min_interval_min": "30", "max_orders": ""}
+    )
+    assert problems == [] and values == {
+        "max_change_kn_per_min": 0.15,
+        "min_interval_min": 30.0,
+        "max_orders": None,
+    }
+    _, problems = read_speed_orders({"max_orders": "2.5", "min_interval_min": "-1"})
+    assert problems == [
+        "maximum number of speed orders must be a whole number; you typed 2.5",
+        "minimum time between speed orders must be between 0 and 1440 min; you typed -1",
+    ]

@@ -207,7 +207,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
             history = server.gui.add_markdown(session.history.markdown())
             pin = server.gui.add_button("Pin current plan", hint="keep it in the history for comparison")
         legend = server.gui.add_html("", order=0.2)
-        with server.gui.add_folder("ETA trade-off", order=0.15, expand_by_default=False) as t_folder:
+        with server.gui.add_folder("ETA trade-off", order=0.15) as t_folder:
             t_status = server.gui.add_markdown("")
             t_compute = server.gui.add_button(
                 "Compute trade-off", hint="exact DP at the scenario's ETA ± 2 h, every 30 min (minutes)"

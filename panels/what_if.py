@@ -127,7 +127,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
         whale_model = server.gui.add_dropdown(
             "Whale model", list(WHALE_MODELS), initial_value="scenario's own"
         )
-        with server.gui.add_folder("Speed orders", expand_by_default=False):
+        with server.gui.add_folder("Speed orders"):
             orders_on = server.gui.add_checkbox(
                 "Limit speed orders", False, hint="plan a profile the bridge can sail (applied at Replan)"
             )

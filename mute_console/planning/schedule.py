@@ -143,17 +143,15 @@ class Schedule:
 
     def markdown(self, max_rows: int = 60) -> str:
         """A compact table for the console (every row when there are at most ``max_rows``)."""
-        head = (
-            "| WP | lat | lon | NM | course | kn | ETA (UTC) | exposure |\n|---|---|---|---|---|---|---|---|"
-        )
+        head = "| WP | lat | lon | NM | crs | kn | UTC | exp. |\n|---|---|---|---|---|---|---|---|"
         rows = self.rows if len(self.rows) <= max_rows else (*self.rows[: max_rows - 1], self.rows[-1])
         lines = [head]
         for r in rows:
-            course = "" if r.course_deg is None else f"{r.course_deg:05.1f}"
+            course = "" if r.course_deg is None else f"{r.course_deg:03.0f}"
             speed = "" if r.speed_kn is None else f"{r.speed_kn:.1f}"
             lines.append(
                 f"| {r.name} | {_dm(r.lat, 'NS')} | {_dm(r.lon, 'EW')} | {r.leg_distance_nm:.2f} | {course} "
-                f"| {speed} | {r.eta_utc[5:16].replace('T', ' ')} "
+                f"| {speed} | {r.eta_utc[11:16]} "
                 f"| {r.cumulative_exposure_share * 100:.0f} % |"
             )
         if len(rows) < len(self.rows):
@@ -169,7 +167,7 @@ def _dm(value: float, hemispheres: str) -> str:
     h = hemispheres[0] if value >= 0 else hemispheres[1]
     a = abs(value)
     d = int(a)
-    return f"{d}°{(a - d) * 60:06.3f}′{h}"
+    return f"{d}°{(a - d) * 60:05.2f}′{h}"
 
 
 def departure_time(scenario: Scenario, now: datetime | None = None) -> tuple[datetime, str]:

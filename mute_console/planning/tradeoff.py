@@ -21,8 +21,14 @@ Knee (the Kneedle idea, Satopaa et al. 2011, "Finding a 'Kneedle' in a
 Haystack", ICDCS workshops): with ETA and optimal J_s of the feasible points
 both scaled to [0, 1], the knee is the point farthest below the straight line
 from the earliest to the latest ETA: the ETA beyond which each further hour
-buys markedly less quiet. None when fewer than three points are feasible or
-no point lies below the line.
+buys markedly less quiet. None when fewer than three points are feasible, when
+the optimal J_s varies by less than :data:`FLAT_DB` over them (a flat curve has
+no knee: the optimiser's spread would pick one at random), or when no point
+lies below the line.
+
+An ETA whose synthetic baseline cannot be built (e.g. with the ECHO slowdown
+the baseline cannot make a short ETA) is reported infeasible too: the point
+compares the two voyages.
 """
 
 from __future__ import annotations
@@ -63,6 +69,8 @@ BLOCK_COEFFICIENT: dict[str, float] = {
 }
 """Cb by JE class (-); classes not listed: 0.55 (small craft, tugs, naval)."""
 MAX_POINTS = 200
+FLAT_DB = 0.5
+"""A J_s range below this (dB) over the feasible ETAs is a flat curve: no knee."""
 
 
 @dataclass(frozen=True)
@@ -166,7 +174,7 @@ def knee_point(points: list[TradeoffPoint]) -> TradeoffPoint | None:
         return None
     x = np.array([p.eta_h for p in pts])
     y = np.array([float(p.j_s_db) for p in pts])  # type: ignore[arg-type]
-    if np.ptp(x) <= 0 or np.ptp(y) <= 0:
+    if np.ptp(x) <= 0 or np.ptp(y) < FLAT_DB:
         return None
     xn = (x - x[0]) / (x[-1] - x[0])
     yn = (y - y.min()) / np.ptp(y)

@@ -103,8 +103,8 @@ def test_speed_orders_in_the_what_if_panel_reach_the_plan(
 ) -> None:
     state = app.session.state
     try:
-        _open_folder(page, "Speed orders")
         page.get_by_text("Limit speed orders", exact=True).first.click()
+        _wait(lambda: app.panels["what_if"].orders_on.value, 30, "the box ticked")
         _input(page, "Max change (kn/10 min)").fill("1")
         _input(page, "Min between orders (min)").fill("30")
         _input(page, "Max orders").fill("two")
@@ -135,7 +135,6 @@ def test_tradeoff_curve_and_planning_a_point(page: Any, app: Any, plan: Plan, ar
     state = app.session.state
     job = app.panels["results"].tradeoff["job"]
     try:
-        _open_folder(page, "ETA trade-off")
         page.get_by_role("button", name="Compute trade-off").click()
         _wait(lambda: job.status.state in ("done", "failed"), what="the trade-off")
         assert job.status.state == "done", job.status.message

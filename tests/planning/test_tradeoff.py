@@ -68,6 +68,8 @@ def test_tradeoff_input_errors_are_one_line(tmp_path: Path, capsys: pytest.Captu
 def test_grid_knee_and_fuel_model() -> None:
     assert eta_grid(10.0, 11.0, 15) == [10.0, 10.25, 10.5, 10.75, 11.0]
     pts = [TradeoffPoint(e, True, j_s_db=j) for e, j in [(10, 120.0), (11, 112.0), (12, 110.0), (13, 109.5)]]
+    flat = [TradeoffPoint(e, True, j_s_db=100 + 0.1 * (e % 2)) for e in range(10, 15)]
+    assert knee_point(flat) is None  # a flat curve has no knee
     assert knee_point(pts) is pts[1]
     assert knee_point(pts[:2]) is None
     fuel = FuelModel.for_ship("other", 208.8, 11.0)

@@ -31,6 +31,7 @@ from mute_console.io.ais import read_ais
 from mute_console.outputs import atomic_path
 from mute_console.planning.plan import Plan
 from mute_console.planning.rebuild import plan_from_voyage
+from mute_console.planning.schedule import Schedule
 from mute_console.scenario import Scenario
 from mute_console.voyage import Voyage
 
@@ -58,10 +59,13 @@ def plan_legs(voyage: Voyage) -> list[dict[str, Any]]:
     return legs
 
 
-def write_plan(plan: Plan, out: Path) -> tuple[Path, Path]:
-    """Write ``out/plan.json`` (summary + optimal legs) and ``out/plan.csv`` (one row per leg) atomically."""
+def write_plan(plan: Plan, out: Path, schedule: Schedule | None = None) -> tuple[Path, Path]:
+    """Write ``out/plan.json`` (summary + optimal legs + ``schedule`` if given) and ``out/plan.csv``
+    (one row per leg) atomically."""
     legs = plan_legs(plan.optimal)
-    doc = {**plan.summary(), "legs": legs}
+    doc: dict[str, Any] = {**plan.summary(), "legs": legs}
+    if schedule is not None:
+        doc["schedule"] = schedule.to_dict()
     json_path, csv_path = out / PLAN_JSON, out / PLAN_CSV
     with atomic_path(json_path) as tmp:
         tmp.write_text(json.dumps(doc, indent=2))

@@ -91,7 +91,34 @@ class Plan:
             "optimiser_j_s_db": self.speed.j_s_db,
             "distance_error_m": self.speed.distance_error_m,
             "propagation": self.field_name,
+            "speed_orders": self.speed_orders_summary(),
             "timings_s": self.timings_s,
+        }
+
+    def speed_orders_summary(self) -> dict[str, Any]:
+        """The operational limits planned with and how each voyage's speed profile fares under them."""
+        from mute_console.planning.speed.constraints import SpeedConstraints, speed_orders, violations
+
+        limits = self.scenario.speed_constraints()
+        check = limits or SpeedConstraints()
+
+        def profile(v: Voyage) -> dict[str, Any]:
+            dt = float(np.median(v.leg_duration_s))
+            steps = np.abs(np.diff(v.speeds_kn))
+            return {
+                "orders": len(speed_orders(v.speeds_kn, dt, check)),
+                "speed_changes": int(np.sum(steps > 1e-6)),
+                "largest_step_kn": float(steps.max()) if steps.size else 0.0,
+                "violations": violations(v.speeds_kn, dt, limits) if limits is not None else [],
+            }
+
+        return {
+            "limits": limits.to_dict() if limits is not None else None,
+            "description": limits.describe()
+            if limits is not None
+            else "no operational limits (as the paper)",
+            "baseline": profile(self.baseline),
+            "optimal": profile(self.optimal),
         }
 
 
@@ -128,12 +155,13 @@ SPEEDS_ONLY_FIELDS: tuple[tuple[str, str], ...] = (
 
 
 def speeds_only_change(before: Scenario, after: Scenario) -> bool:
-    """True when ``after`` differs from ``before`` only in ETA, speed bounds or optimiser settings."""
+    """True when ``after`` differs from ``before`` only in ETA, speed bounds, speed orders or optimiser."""
     a, b = before.model_dump(mode="json"), after.model_dump(mode="json")
     for doc in (a, b):
         for section, key in SPEEDS_ONLY_FIELDS:
             doc[section].pop(key, None)
         doc.pop("optimizer", None)
+        doc.pop("speed_orders", None)
         doc.pop("description", None)
         doc.pop("name", None)
     return a == b
@@ -162,8 +190,12 @@ def plan_scenario(
     cancelled: Callable[[], bool] | None = None,
     reuse: Plan | None = None,
     read_ais: AisReader | None = None,
+    route: RoutePlan | None = None,
 ) -> Plan:
     """Plan ``scenario``: route with BIT* (or the locked baseline track), speeds with GA or DP.
+
+    ``route``: sail this route instead of planning one (the ETA trade-off keeps the route planned at
+    the scenario's ETA; for a fixed-route scenario it is the same route either way).
 
     ``progress`` shows the GA's progress bar on stderr. ``on_progress(fraction, message)`` is
     told each stage (baseline and whales 0 %, route 5 %, speed tables 25 %, speed optimiser
@@ -214,7 +246,10 @@ def plan_scenario(
 
     report(0.05, "planning the route (BIT*)" if scenario.voyage.route == "free" else "fixed route")
     t = time.perf_counter()
-    route = reuse.route if what_if and reuse is not None else route_for_scenario(scenario, env, field, whales)
+    if route is None:
+        route = (
+            reuse.route if what_if and reuse is not None else route_for_scenario(scenario, env, field, whales)
+        )
     timings["route_s"] = time.perf_counter() - t
     check()
 

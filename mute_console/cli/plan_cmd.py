@@ -6,7 +6,9 @@ import argparse
 import csv
 import json
 from pathlib import Path
+from typing import Any
 
+from mute_console.cli._args import int_in
 from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
 from mute_console.outputs import atomic_path, check_output_dir
 
@@ -22,24 +24,64 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     parser.add_argument("--out", default=None, help="folder for plan.json, plan.csv and plan.png")
     parser.add_argument("--no-progress", action="store_true", help="no optimiser progress bar on stderr")
+    parser.add_argument(
+        "--ensemble", type=int_in(1, 1000), default=None, metavar="N",
+        help="also evaluate plan and baseline over N draws of the whales (J_s p10/p50/p90, P(plan quieter))",
+    )  # fmt: skip
+    parser.add_argument(
+        "--seed", type=int_in(0, 2**31 - 1), default=None, metavar="S",
+        help="whale seed of the first ensemble draw (draws S..S+N-1; default: the scenario's whales.seed)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--objective", choices=("single", "expected"), default="single",
+        help="single: plan for the scenario's whale draw (default); expected: mean J_s over the ensemble",
+    )  # fmt: skip
     add_tl_flags(parser)
     add_json_flag(parser)
     parser.set_defaults(func=_plan)
 
 
 def _plan(args: argparse.Namespace) -> int:
+    from mute_console.errors import MuteError
     from mute_console.planning.plan import plan_scenario
     from mute_console.plots.voyage import plot_voyages
     from mute_console.scenario import load_scenario
 
+    if args.objective == "expected" and args.ensemble is None:
+        raise MuteError("--objective expected needs --ensemble N (the draws to average over)")
+    if args.seed is not None and args.ensemble is None:
+        raise MuteError("--seed sets the first ensemble draw: give --ensemble N too")
     out = check_output_dir(args.out) if args.out else None
     scenario = load_scenario(args.scenario)
 
     field = tl_field_from_args(args, scenario.environment.source_depth_m)
-    plan = plan_scenario(scenario, field=field, optimizer=args.optimizer, progress=not args.no_progress)
+    ensemble = None
+    if args.objective == "expected":
+        from mute_console.planning.ensemble import plan_expected
+
+        plan = plan_expected(
+            scenario, args.ensemble, args.seed, field=field, optimizer=args.optimizer,
+            progress=not args.no_progress,
+        )  # fmt: skip
+    else:
+        plan = plan_scenario(scenario, field=field, optimizer=args.optimizer, progress=not args.no_progress)
     summary = plan.summary()
+    summary["objective"] = args.objective
+    if args.ensemble is not None:
+        from mute_console.planning.ensemble import evaluate_ensemble
+
+        ensemble = evaluate_ensemble(plan, args.ensemble, args.seed, field=field, objective=args.objective)
+        summary["ensemble"] = ensemble.summary()
     if out is not None:
-        _write_plan(plan, out)
+        _write_plan(plan, out, {k: summary[k] for k in ("objective", "ensemble") if k in summary})
+        if ensemble is not None:
+            from mute_console.plots.ensemble import plot_ensemble
+
+            figure = out / "plan_ensemble.png"
+            with atomic_path(figure) as tmp:
+                plot_ensemble(ensemble, tmp, title=f"{scenario.name}: plan ({args.objective}) vs baseline, "
+                              f"propagation {plan.field_name}")  # fmt: skip
+            summary["ensemble_figure"] = str(figure)
         from mute_console.data.environment import load_environment
 
         figure = out / "plan.png"
@@ -66,10 +108,26 @@ def _plan(args: argparse.Namespace) -> int:
         f"  optimal:  ETA {o['eta_h']:.2f} h, TDT {o['tdt_nm']:.2f} NM, J_s {o['j_s_db']:.2f} dB re 1 uPa^2 h"
     )
     print(f"  delta J_s {plan.delta_j_s_db:+.2f} dB")
+    if ensemble is not None:
+        _print_ensemble(summary["ensemble"])
     return 0
 
 
-def _write_plan(plan: object, out: Path) -> None:
+def _print_ensemble(e: dict[str, Any]) -> None:
+    """The ensemble lines of the text output (dB re 1 uPa^2 h)."""
+
+    def q(d: dict[str, float]) -> str:
+        return f"p10 {d['p10']:.2f}, p50 {d['p50']:.2f}, p90 {d['p90']:.2f}"
+
+    lo, hi = e["seeds"]
+    print(f"  ensemble of {e['draws']} whale draws (seeds {lo}-{hi}), plan objective {e['objective']}:")
+    print(f"    baseline J_s {q(e['baseline_j_s_db'])} dB re 1 uPa^2 h")
+    print(f"    optimal  J_s {q(e['optimal_j_s_db'])} dB re 1 uPa^2 h")
+    better = 100 * e["p_plan_beats_baseline"]
+    print(f"    delta J_s {q(e['delta_j_s_db'])} dB; plan quieter in {better:.0f} % of draws")
+
+
+def _write_plan(plan: object, out: Path, extra: dict[str, Any] | None = None) -> None:
     """plan.json (summary + per-leg data) and plan.csv (one row per leg), written atomically."""
     from mute_console.data.geo import utm_to_latlon
     from mute_console.planning.plan import Plan
@@ -90,7 +148,7 @@ def _write_plan(plan: object, out: Path) -> None:
         }
         for i in range(v.n_legs)
     ]
-    doc = {**plan.summary(), "legs": legs}
+    doc = {**plan.summary(), **(extra or {}), "legs": legs}
     with atomic_path(out / "plan.json") as tmp:
         tmp.write_text(json.dumps(doc, indent=2))
     with atomic_path(out / "plan.csv") as tmp, tmp.open("w", newline="") as fh:

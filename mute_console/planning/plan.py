@@ -159,6 +159,8 @@ def plan_scenario(
     on_progress: ProgressFn | None = None,
     cancelled: Callable[[], bool] | None = None,
     reuse: Plan | None = None,
+    objective_whales: WhaleTracks | None = None,
+    route_whales: WhaleTracks | None = None,
 ) -> Plan:
     """Plan ``scenario``: route with BIT* (or the locked baseline track), speeds with GA or DP.
 
@@ -175,6 +177,12 @@ def plan_scenario(
     tables are sliced from the last speed problem of this process when their content hash
     (route, whales, sample times, field, ship) matches and its windows cover the new bounds'.
     Otherwise ``reuse`` is ignored.
+
+    ``objective_whales``: the whales the route and the speeds are optimised for, at the
+    baseline's sample times, instead of the scenario's (an ensemble of draws stacked:
+    :func:`~mute_console.planning.ensemble.plan_expected`); the plan's exposures are
+    still the scenario's whales'. ``route_whales``: the whales of the route's cost raster
+    (positions only; default ``objective_whales``).
     """
 
     def report(fraction: float, message: str) -> None:
@@ -209,7 +217,12 @@ def plan_scenario(
 
     report(0.05, "planning the route (BIT*)" if scenario.voyage.route == "free" else "fixed route")
     t = time.perf_counter()
-    route = reuse.route if what_if and reuse is not None else route_for_scenario(scenario, env, field, whales)
+    target = whales if objective_whales is None else objective_whales
+    route_target = route_whales if route_whales is not None else target
+    if what_if and reuse is not None:
+        route = reuse.route
+    else:
+        route = route_for_scenario(scenario, env, field, route_target)
     timings["route_s"] = time.perf_counter() - t
     check()
 
@@ -217,7 +230,7 @@ def plan_scenario(
     t = time.perf_counter()
     key = _problem_hash(route.waypoints_xy_m, samples.times_s)
     problem = speed_problem_for_scenario(
-        scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=whales, substeps=SUBSTEPS,
+        scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=target, substeps=SUBSTEPS,
         tables_from=_RECENT.pop(key, None),
     )  # fmt: skip
     _RECENT[key] = problem  # most recent last

@@ -24,6 +24,7 @@ from mute_console.whales.motion import (
     WhaleStates,
     WhaleTracks,
     motion_model,
+    simulate_track_groups,
     simulate_tracks,
 )
 from mute_console.whales.placement import (
@@ -31,6 +32,7 @@ from mute_console.whales.placement import (
     habitat_for,
     sample_whales,
     whale_density,
+    whale_draws,
     whales_for_scenario,
 )
 
@@ -56,7 +58,9 @@ __all__ = [
     "habitat_for",
     "motion_model",
     "sample_whales",
+    "simulate_track_groups",
     "simulate_tracks",
     "whale_density",
+    "whale_draws",
     "whales_for_scenario",
 ]

@@ -70,11 +70,16 @@ class Habitat:
         return self.grid.depth_xy(x, y)
 
     # ------------------------------------------------------------------ moves
-    def valid_moves(self, x0: ArrayLike, y0: ArrayLike, x1: ArrayLike, y1: ArrayLike) -> NDArray[np.bool_]:
+    def valid_moves(
+        self, x0: ArrayLike, y0: ArrayLike, x1: ArrayLike, y1: ArrayLike, group: ArrayLike | None = None
+    ) -> NDArray[np.bool_]:
         """True for every straight move (x0, y0) -> (x1, y1) (m) that stays in valid water.
 
         The start points are assumed valid (every track starts at a valid point
-        and only ever makes valid moves); a zero-length move is valid.
+        and only ever makes valid moves); a zero-length move is valid. The number of
+        intermediate checks is set by the longest move of the call, or with ``group``
+        (an integer per move) by the longest move of each group: groups checked together
+        get what each would get alone (an ensemble of whale draws moved in one pass).
         """
         ax0, ay0 = np.asarray(x0, float).ravel(), np.asarray(y0, float).ravel()
         ax1, ay1 = np.asarray(x1, float).ravel(), np.asarray(y1, float).ravel()
@@ -86,13 +91,24 @@ class Habitat:
             return ok
         idx = np.flatnonzero(moving)
         good = self._grid_ok(ax1[idx], ay1[idx])
-        n_mid = int(min(MAX_CHECK_POINTS, np.ceil(length[idx].max() / self.check_spacing_m)))
-        if n_mid > 1 and good.any():
-            frac = np.arange(1, n_mid) / n_mid
-            g = idx[good]
+        step = self.check_spacing_m
+        if group is None:
+            n_mid = np.full(idx.size, int(min(MAX_CHECK_POINTS, np.ceil(length[idx].max() / step))))
+        else:
+            gid = np.asarray(group).ravel()[idx]
+            n_mid = np.empty(idx.size, dtype=int)
+            for g_ in np.unique(gid):
+                sel = gid == g_
+                n_mid[sel] = int(min(MAX_CHECK_POINTS, np.ceil(length[idx[sel]].max() / step)))
+        for n in np.unique(n_mid[good]) if good.any() else ():
+            if n <= 1:
+                continue
+            frac = np.arange(1, n) / n
+            sub = good & (n_mid == n)
+            g = idx[sub]
             mx = ax0[g, None] + dx[g, None] * frac[None, :]
             my = ay0[g, None] + dy[g, None] * frac[None, :]
-            good[good] = self._grid_ok(mx, my).all(axis=1)
+            good[sub] = self._grid_ok(mx, my).all(axis=1)
         if good.any():
             g = idx[good]
             coords = np.stack([np.column_stack([ax0[g], ay0[g]]), np.column_stack([ax1[g], ay1[g]])], axis=1)

@@ -238,6 +238,55 @@ def _rng(seed: int, stream: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([int(seed) & 0xFFFF_FFFF_FFFF_FFFF, stream]))
 
 
+class _Streams:
+    """One random generator per group of consecutive whales (ensemble draws simulated together).
+
+    Every draw takes the numbers a run of its group alone would take, in the same order,
+    so simulating groups together gives each group's tracks bit for bit.
+    """
+
+    def __init__(self, rngs: list[np.random.Generator], sizes: list[int]) -> None:
+        self.rngs = rngs
+        self.bounds = np.concatenate([[0], np.cumsum(sizes)]).astype(np.intp)
+
+    def groups(self, index: NDArray[np.intp]) -> NDArray[np.intp] | None:
+        """The group of each whale ``index``; None for one group."""
+        if len(self.rngs) == 1:
+            return None
+        return np.searchsorted(self.bounds, index, side="right") - 1
+
+    def random(self, index: NDArray[np.intp]) -> NDArray[np.float64]:
+        """One uniform [0, 1) number per whale ``index`` (sorted), each from its group's generator."""
+        if len(self.rngs) == 1:
+            return self.rngs[0].random(index.size)
+        group = np.searchsorted(self.bounds, index, side="right") - 1
+        out = np.empty(index.size)
+        for g in np.unique(group):
+            sel = group == g
+            out[sel] = self.rngs[g].random(int(sel.sum()))
+        return out
+
+    def standard_normal(self) -> NDArray[np.float64]:
+        """Standard normals shaped (2, n_whale, 2), each group's from its generator."""
+        return np.concatenate(
+            [r.standard_normal((2, int(b - a), 2)) for r, a, b in zip(self.rngs, self.bounds[:-1],
+                                                                       self.bounds[1:], strict=True)],
+            axis=1,
+        )  # fmt: skip
+
+    def velocity(self, speed: SpeedDistribution) -> NDArray[np.float64]:
+        """A paper-style random velocity per whale (m/s), (n_whale, 2), each group's from its generator."""
+        sizes = np.diff(self.bounds)
+        return np.concatenate(
+            [_random_velocity(int(n), speed, r) for r, n in zip(self.rngs, sizes, strict=True)], axis=0
+        )
+
+    def normal_pairs(self, n: int) -> NDArray[np.float64]:
+        """Standard normals shaped (n_whale, 2), each group's from its generator."""
+        sizes = np.diff(self.bounds)
+        return np.concatenate([r.standard_normal((int(k), 2)) for r, k in zip(self.rngs, sizes, strict=True)])
+
+
 def _random_velocity(n: int, speed: SpeedDistribution, rng: np.random.Generator) -> NDArray[np.float64]:
     heading = rng.uniform(0.0, 2.0 * np.pi, n)  # clockwise from north
     s = speed.sample(n, rng)
@@ -245,7 +294,7 @@ def _random_velocity(n: int, speed: SpeedDistribution, rng: np.random.Generator)
 
 
 def _ou_step(
-    v: NDArray[np.float64], mu: NDArray[np.float64], dt: float, model: OUMotion, rng: np.random.Generator
+    v: NDArray[np.float64], mu: NDArray[np.float64], dt: float, model: OUMotion, rng: _Streams
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact OU transition over ``dt`` (s): new velocity (m/s) and displacement (m), each (n, 2)."""
     tau, s2 = model.tau_s, model.sigma_m_s**2
@@ -255,7 +304,7 @@ def _ou_step(
     var_v = s2 * -np.expm1(-2.0 * h)
     var_x = s2 * tau**2 * (2.0 * h + 4.0 * np.expm1(-h) - np.expm1(-2.0 * h))
     cov = s2 * tau * one_minus_a**2
-    z = rng.standard_normal((2, *v.shape))
+    z = rng.standard_normal()
     dev = v - mu
     if var_v > 0.0:
         xi_v = np.sqrt(var_v) * z[0]
@@ -282,11 +331,11 @@ def _avoid(
     disp: NDArray[np.float64],
     vel: NDArray[np.float64],
     mu: NDArray[np.float64],
-    rng: np.random.Generator,
+    rng: _Streams,
 ) -> NDArray[np.int64]:
     """Replace invalid moves in place (see the module docstring); return the indices that were changed."""
     target = p + disp
-    ok = habitat.valid_moves(p[:, 0], p[:, 1], target[:, 0], target[:, 1])
+    ok = habitat.valid_moves(p[:, 0], p[:, 1], target[:, 0], target[:, 1], rng.groups(np.arange(p.shape[0])))
     bad = np.flatnonzero(~ok)
     if bad.size == 0:
         return bad
@@ -305,7 +354,7 @@ def _avoid(
         i = np.flatnonzero(try_)
         w = bad[i]
         tgt = p[w] + d_new[i]
-        good = habitat.valid_moves(p[w, 0], p[w, 1], tgt[:, 0], tgt[:, 1])
+        good = habitat.valid_moves(p[w, 0], p[w, 1], tgt[:, 0], tgt[:, 1], rng.groups(w))
         j, wj = i[good], w[good]
         disp[wj], vel[wj], mu[wj] = d_new[j], v_new[j], m_new[j]
         pending[j] = False
@@ -319,7 +368,7 @@ def _avoid(
 
     attempt(mirror(d0), mirror(v0), mirror(m0), towards)
     # 2. turn by increasing angles, random side first
-    side = np.where(rng.random(bad.size) < 0.5, 1.0, -1.0)
+    side = np.where(rng.random(bad) < 0.5, 1.0, -1.0)
     everyone = np.ones(bad.size, dtype=bool)
     for deg in _ROTATIONS_DEG:
         for sgn in (1.0, -1.0):
@@ -357,6 +406,30 @@ def simulate_tracks(
     ``habitat=None`` simulates unconstrained motion (depths stay at the
     preferred depth).
     """
+    return simulate_track_groups([initial], times_s, model, habitat, [seed])[0]
+
+
+def simulate_track_groups(
+    initials: list[WhaleStates],
+    times_s: ArrayLike,
+    model: MotionModel,
+    habitat: Habitat | None,
+    seeds: list[int],
+) -> list[WhaleTracks]:
+    """:func:`simulate_tracks` of several groups of whales at once, each with its own seed.
+
+    Group ``g`` gets exactly ``simulate_tracks(initials[g], times_s, model, habitat, seeds[g])``
+    (its own random streams, in the same order), in one vectorised pass: how an ensemble of
+    whale draws is moved.
+    """
+    if len(initials) != len(seeds) or not initials:
+        raise MuteError("need one seed per group of whales, and at least one group")
+    sizes = [g.n for g in initials]
+    initial = WhaleStates(
+        x_m=np.concatenate([np.atleast_1d(np.asarray(g.x_m, float)) for g in initials]),
+        y_m=np.concatenate([np.atleast_1d(np.asarray(g.y_m, float)) for g in initials]),
+        depth_m=np.concatenate([np.atleast_1d(np.asarray(g.depth_m, float)) for g in initials]),
+    )
     t = _check_times(times_s)
     n, nt = initial.n, t.size
     if n < 1:
@@ -375,17 +448,17 @@ def simulate_tracks(
                 f"whale(s) {where} not in water at least {habitat.min_seabed_m:g} m deep "
                 "(land, shallow or off the grid)"
             )
-    rng = _rng(seed, 2)
+    rng = _Streams([_rng(seed, 2) for seed in seeds], sizes)
     xy = np.empty((n, nt, 2))
     vel_out = np.zeros((n, nt, 2))
     events = np.zeros(n, dtype=np.int64)
     xy[:, 0] = p
     if isinstance(model, LinearMotion):
-        vel = _random_velocity(n, model.speed, rng)
+        vel = rng.velocity(model.speed)
         mu = np.zeros_like(vel)
     elif isinstance(model, OUMotion):
-        mu = model.drift_fraction * _random_velocity(n, model.speed, rng)
-        vel = mu + model.sigma_m_s * rng.standard_normal((n, 2))
+        mu = model.drift_fraction * rng.velocity(model.speed)
+        vel = mu + model.sigma_m_s * rng.normal_pairs(n)
     else:
         vel = np.zeros((n, 2))
         mu = np.zeros_like(vel)
@@ -411,12 +484,16 @@ def simulate_tracks(
         depth = clip_depth(pref[:, None], seabed, min_depth_m=floor_)
     else:
         depth = np.repeat(pref[:, None], nt, axis=1)
-    return WhaleTracks(
-        times_s=t,
-        xy_m=xy,
-        depth_m=depth,
-        velocity_m_s=vel_out,
-        motion=model.name,
-        avoidance_events=events,
-        info={"motion": motion_summary(model), "seed": int(seed)},
-    )
+    bounds = rng.bounds
+    return [
+        WhaleTracks(
+            times_s=t.copy() if g else t,
+            xy_m=xy[a:b],
+            depth_m=depth[a:b],
+            velocity_m_s=vel_out[a:b],
+            motion=model.name,
+            avoidance_events=events[a:b],
+            info={"motion": motion_summary(model), "seed": int(seed)},
+        )
+        for g, (a, b, seed) in enumerate(zip(bounds[:-1], bounds[1:], seeds, strict=True))
+    ]

@@ -19,7 +19,13 @@ from mute_console.errors import MuteError
 from mute_console.whales.density import WhaleDensity, fit_whale_density
 from mute_console.whales.depth import DEFAULT_MAX_DEPTH_M, SRKW_DEPTH, DepthModel, clip_depth
 from mute_console.whales.habitat import Habitat
-from mute_console.whales.motion import WhaleStates, WhaleTracks, _rng, motion_model, simulate_tracks
+from mute_console.whales.motion import (
+    WhaleStates,
+    WhaleTracks,
+    _rng,
+    motion_model,
+    simulate_track_groups,
+)
 
 if TYPE_CHECKING:
     from mute_console.scenario import FixedWhale, Scenario
@@ -95,26 +101,49 @@ def whales_for_scenario(
     *,
     max_depth_m: float = DEFAULT_MAX_DEPTH_M,
     density: WhaleDensity | None = None,
+    seed: int | None = None,
 ) -> WhaleTracks:
     """Whale tracks for ``scenario`` at ``times_s`` (s from departure).
 
     ``whales.source`` fixed: the listed points and depths; kde: ``count``
     whales sampled with ``seed`` (depths clipped to ``max_depth_m``). Motion
-    from ``whales.motion``, seeded by ``whales.seed``.
+    from ``whales.motion``, seeded by ``whales.seed``. ``seed`` replaces
+    ``whales.seed`` (another draw of the same whale model: an ensemble member).
+    """
+    seed = scenario.whales.seed if seed is None else int(seed)
+    return whale_draws(scenario, env, times_s, [seed], max_depth_m=max_depth_m, density=density)[0]
+
+
+def whale_draws(
+    scenario: Scenario,
+    env: Environment,
+    times_s: ArrayLike,
+    seeds: Sequence[int],
+    *,
+    max_depth_m: float = DEFAULT_MAX_DEPTH_M,
+    density: WhaleDensity | None = None,
+) -> list[WhaleTracks]:
+    """One :func:`whales_for_scenario` per whale seed in ``seeds``, moved together in one pass.
+
+    Draw ``k`` is exactly ``whales_for_scenario(..., seed=seeds[k])``: placement (kde) and motion
+    both use that seed, so an ensemble's draws do not depend on how many are asked for.
     """
     cfg = scenario.whales
     habitat = habitat_for(env)
     info: dict[str, object] = {"source": cfg.source}
     if cfg.source == "fixed":
-        initial = fixed_whales(cfg.fixed, habitat)
+        initials = [fixed_whales(cfg.fixed, habitat)] * len(seeds)
     else:
         density = density or whale_density(env)
-        initial = sample_whales(
-            env, cfg.count, cfg.seed, density=density, max_depth_m=max_depth_m, habitat=habitat
-        )
+        initials = [
+            sample_whales(env, cfg.count, s, density=density, max_depth_m=max_depth_m, habitat=habitat)
+            for s in seeds
+        ]
         info["kde"] = density.summary()
         info["depth_model"] = SRKW_DEPTH.summary()
         info["max_depth_m"] = float(max_depth_m)
-    tracks = simulate_tracks(initial, times_s, motion_model(cfg.motion), habitat, seed=cfg.seed)
-    tracks.info.update(info)
-    return tracks
+    motion = motion_model(cfg.motion)
+    draws = simulate_track_groups(initials, times_s, motion, habitat, [int(s) for s in seeds])
+    for tracks in draws:
+        tracks.info.update(info)
+    return draws

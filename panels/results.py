@@ -32,6 +32,10 @@ VOYAGE_DASH: dict[str, list[int]] = {"baseline": [6, 4]}
 WHALE_COLOURS: tuple[str, ...] = ("#1c7ed6", "#37b24d", "#f59f00", "#ae3ec9", "#e8590c", "#0ca678", "#495057")
 REFERENCE_COLOUR = "#c92a2a"
 CURSOR_SYNC_KEY = "mute-time"
+BAND_FILLS: dict[str, str] = {"baseline": "rgba(73, 80, 87, 0.28)", "optimal": "rgba(214, 51, 108, 0.32)"}
+"""Fill of the SEL chart's whale-uncertainty bands (running J_s p10-p90 over the ensemble)."""
+BAND_KEY = "_band"
+"""Series-config key marking a band edge (``(voyage, "hi" | "lo")``); removed before sending."""
 
 Chart = tuple[tuple[NDArray[np.float64], ...], tuple[dict[str, Any], ...], tuple[float, float] | None]
 
@@ -91,6 +95,12 @@ def chart_data(series: ResultSeries) -> dict[str, Chart]:
         v = np.asarray(values, dtype=float)
         ys, configs = whale_lines(v, series.whale_ids)
         lo, hi = axis_range_db(v)
+        if chart == "sel" and series.sel_bands:  # the whales fade behind the bands
+            configs = [{**c, "stroke": f"{c['stroke']}59", "width": 1.0} for c in configs]
+            band_ys, band_configs = sel_band_lines(series)
+            ys += band_ys
+            configs += band_configs
+            lo, hi = axis_range_db(np.concatenate([v.ravel(), *(y.ravel() for y in band_ys)]))
         if chart == "received":
             for ref in REFERENCE_LEVELS:
                 ys.append(np.full(t.shape, ref.level_db))
@@ -104,6 +114,46 @@ def chart_data(series: ResultSeries) -> dict[str, Chart]:
     return out
 
 
+def sel_band_lines(series: ResultSeries) -> tuple[list[NDArray[np.float64]], list[dict[str, Any]]]:
+    """Running J_s p90, p10 (band edges) and p50 over the ensemble, per voyage (dB re 1 uPa^2 h)."""
+    ys: list[NDArray[np.float64]] = []
+    configs: list[dict[str, Any]] = []
+    for name in ("baseline", "optimal"):
+        b = series.sel_bands.get(name)
+        if b is None:
+            continue
+        p10, p50, p90 = (as_gaps(x) for x in b)
+        colour = VOYAGE_COLOURS[name]
+        words = "plan" if name == "optimal" else "baseline"
+        ys += [p90, p10, p50]
+        configs += [
+            {"label": f"J_s {words} p90", "stroke": colour, "width": 0.6, BAND_KEY: (name, "hi")},
+            {"label": f"J_s {words} p10", "stroke": colour, "width": 0.6, BAND_KEY: (name, "lo")},
+            {"label": f"J_s {words} p50", "stroke": colour, "width": 2.2, "dash": [8, 3]},
+        ]
+    return ys, configs
+
+
+Configs = tuple[dict[str, Any], ...]
+
+
+def uplot_bands(configs: Configs) -> tuple[Configs, Configs]:
+    """(series configs without the band markers, uPlot bands between each voyage's p90 and p10 lines)."""
+    edges: dict[str, dict[str, int]] = {}
+    clean = []
+    for i, c in enumerate(configs):
+        mark = c.get(BAND_KEY)
+        if mark is not None:
+            edges.setdefault(mark[0], {})[mark[1]] = i
+        clean.append({k: v for k, v in c.items() if k != BAND_KEY})
+    bands = tuple(
+        {"series": (e["hi"], e["lo"]), "fill": BAND_FILLS.get(name, "rgba(0, 0, 0, 0.1)")}
+        for name, e in edges.items()
+        if "hi" in e and "lo" in e
+    )
+    return tuple(clean), bands
+
+
 def whale_legend_html(series: ResultSeries) -> str:
     """Colour key of the level charts (the charts' own legends are hidden: a whale may be several lines)."""
     keys = " ".join(
@@ -114,8 +164,16 @@ def whale_legend_html(series: ResultSeries) -> str:
         f'<span style="color:{REFERENCE_COLOUR}" title="{r.citation}">┅ {r.level_db:g} dB {r.label}</span>'
         for r in REFERENCE_LEVELS
     )
+    bands = ""
+    if series.sel_bands:
+        bands = (
+            f'<span style="color:{VOYAGE_COLOURS["optimal"]}">▒ J_s plan p10-p90, ┅ p50</span> '
+            f'<span style="color:{VOYAGE_COLOURS["baseline"]}">▒ J_s baseline</span> '
+            '<span style="color:#868e96">(SEL chart: mean SEL of the whales so far, '
+            "over the whale draws)</span><br>"
+        )
     return (
-        f'<div style="font-size:0.75em;padding:0 0.6em">{keys}<br>{refs}<br>'
+        f'<div style="font-size:0.75em;padding:0 0.6em">{keys}<br>{refs}<br>{bands}'
         '<span style="color:#868e96">a gap: no sound path to the whale (behind land)</span></div>'
     )
 
@@ -176,8 +234,9 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
                 scales: dict[str, Any] = {"x": {"time": False}}
                 if y_range is not None:
                     scales["y"] = {"range": list(y_range)}
+                configs, bands = uplot_bands(configs)
                 panel.charts[chart] = server.gui.add_uplot(
-                    data, configs, title=title, scales=scales,  # type: ignore[arg-type]
+                    data, configs, title=title, scales=scales, bands=bands or None,  # type: ignore[arg-type]
                     axes=({"label": "t (h)"}, {"label": unit}), aspect=1.6, order=1.0 + k,
                     cursor={"sync": {"key": CURSOR_SYNC_KEY}},  # type: ignore[typeddict-item]
                     legend={"show": chart == "speed"},

@@ -54,6 +54,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="live: simulated s per wall s (default 60)",
     )  # fmt: skip
     parser.add_argument("--no-plan-cache", action="store_true", help="always plan, never reuse a stored plan")
+    parser.add_argument(
+        "--ensemble", type=int_in(0, 200), default=20, metavar="N",
+        help="evaluate each plan over N whale draws: the SEL chart's uncertainty bands (0: off; default 20)",
+    )  # fmt: skip
     add_tl_flags(parser)
     add_json_flag(parser)
     parser.set_defaults(func=_serve)
@@ -127,6 +131,7 @@ def _serve(args: argparse.Namespace) -> int:
     field = tl_field_from_args(args, depth)
     session = ConsoleSession(env=env, field=field, plan_cache=None if args.no_plan_cache else PlanCache())
     session.options.optimizer = args.optimizer
+    session.ensemble_draws = args.ensemble
 
     plan: Any = None
     if args.replay is not None:

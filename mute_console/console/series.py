@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from mute_console.acoustics import metrics
 from mute_console.console.levels import heard, level_text
+from mute_console.planning.ensemble import EnsembleResult
 from mute_console.planning.plan import Plan
 from mute_console.sim.replay import Recording
 
@@ -77,6 +78,11 @@ class ResultSeries:
     followed: str = "optimal"
     columns: tuple[str, str] = ("baseline", "optimal")
     """Names of the table's two columns (a recording: ``planned baseline``, ``recorded``)."""
+    sel_bands: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    """Whale-position uncertainty: running J_s p10, p50, p90 over an ensemble of whale draws per
+    voyage (``baseline``, ``optimal``), each (3, m) at ``t_h`` (dB re 1 uPa^2 h); empty without one."""
+    ensemble_line: str = ""
+    """One line under the J_s table summarising the ensemble (empty without one)."""
 
     @property
     def j_s(self) -> JsRow | None:
@@ -97,6 +103,8 @@ class ResultSeries:
             lines.append(
                 f"| {name} | {fmt(row.baseline_db)} | {fmt(row.optimal_db)} | {fmt(row.delta_db, True)} |"
             )
+        if self.ensemble_line:
+            lines += ["", self.ensemble_line]
         return "\n".join(lines)
 
 
@@ -107,8 +115,22 @@ def _leg_steps(times_s: NDArray[np.float64], speeds: NDArray[np.float64]) -> tup
     return t, v
 
 
-def series_from_plan(plan: Plan, which: Which = "optimal") -> ResultSeries:
-    """The results of a plan; the level plots follow the ``which`` voyage."""
+def ensemble_words(ensemble: EnsembleResult) -> str:
+    """The J_s spread over an ensemble of whale draws in one line (dB re 1 uPa^2 h)."""
+    s = ensemble.summary()
+    o, b = s["optimal_j_s_db"], s["baseline_j_s_db"]
+    return (
+        f"*Whale positions uncertain*: over {ensemble.n} draws of the whales, J_s p10-p90 is "
+        f"{o['p10']:.1f}-{o['p90']:.1f} dB for the plan and {b['p10']:.1f}-{b['p90']:.1f} dB for the "
+        f"baseline; the plan is quieter in {100 * ensemble.p_plan_beats_baseline:.0f} % of draws "
+        "(bands on the SEL chart)."
+    )
+
+
+def series_from_plan(
+    plan: Plan, which: Which = "optimal", ensemble: EnsembleResult | None = None
+) -> ResultSeries:
+    """The results of a plan; the level plots follow the ``which`` voyage; ``ensemble`` adds the bands."""
     b, o = plan.baseline, plan.optimal
     tb, vb = _leg_steps(b.times_s, b.speeds_kn)
     to, vo = _leg_steps(o.times_s, o.speeds_kn)
@@ -121,6 +143,11 @@ def series_from_plan(plan: Plan, which: Which = "optimal") -> ResultSeries:
         JsRow(w, float(sb), float(so))
         for w, sb, so in zip(ids, plan.baseline_exposure.sel_db, plan.optimal_exposure.sel_db, strict=True)
     ]
+    bands: dict[str, NDArray[np.float64]] = {}
+    line = ""
+    if ensemble is not None and ensemble.times_s.shape == exposure.times_s.shape:
+        bands = {"baseline": ensemble.bands("baseline"), "optimal": ensemble.bands("optimal")}
+        line = ensemble_words(ensemble)
     route = "fixed route (the lane)" if plan.route.planner == "fixed" else "quiet route"
     method = "exact DP" if plan.speed.method == "dp" else "genetic algorithm"
     return ResultSeries(
@@ -137,6 +164,8 @@ def series_from_plan(plan: Plan, which: Which = "optimal") -> ResultSeries:
         cumulative_sel_db=exposure.cumulative_sel_db,
         table=rows,
         followed=which,
+        sel_bands=bands,
+        ensemble_line=line,
     )
 
 

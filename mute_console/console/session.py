@@ -44,6 +44,7 @@ from mute_console.console.series import ResultSeries, Which, series_from_plan, s
 from mute_console.console.what_if_input import FIELD_WORDS
 from mute_console.data.environment import Environment, load_environment
 from mute_console.errors import MuteError
+from mute_console.planning.ensemble import EnsembleResult
 from mute_console.planning.plan import Plan
 from mute_console.scenario import Scenario, load_scenario, parse_scenario
 from mute_console.sim.state import ReplanStatus, ShipState, TwinState, WhalesState
@@ -125,6 +126,10 @@ class ConsoleSession:
         self.scenario_file: tuple[Path, int | None, int | None] | None = None
         """The scenario file shown last (path, whale count, whale seed): what "back to scenario" reloads."""
         self.replanner = Replanner(self.state, self.env, self.field, cache=plan_cache)
+        self.ensemble_draws = 0
+        """Whale draws every plan is evaluated over in the background (0: none): the SEL chart's bands."""
+        self._ensemble: tuple[Plan, EnsembleResult] | None = None
+        self._closing = threading.Event()
         self._replan_label = ""
         self._replan_client: Client = None
         self.state.subscribe("plan", self._on_plan)
@@ -279,6 +284,8 @@ class ConsoleSession:
             self.audit.record(client, "replan", status.state, f"{status.reason}: {status.message}")
 
     def _on_plan(self, _topic: str, plan: Any) -> None:
+        if plan is not None and self.ensemble_draws > 0:
+            self._start_ensemble(plan)
         if plan is None or self.mode != "plan":
             if plan is not None:
                 self._changed()
@@ -294,6 +301,38 @@ class ConsoleSession:
             t = float(np.clip(self._t, voyage.t_start_s, voyage.t_end_s))
         self.scrub(t)
         self._changed()
+
+    # ------------------------------------------------------------ ensemble
+    def _start_ensemble(self, plan: Plan) -> None:
+        """Evaluate ``plan`` over :attr:`ensemble_draws` whale draws in a thread; the views follow."""
+        from mute_console.planning.ensemble import evaluate_ensemble
+        from mute_console.planning.plan import PlanCancelled
+
+        n = int(self.ensemble_draws)
+
+        def stale() -> bool:
+            return self._closing.is_set() or self.state.plan is not plan
+
+        def work() -> None:
+            try:
+                result = evaluate_ensemble(plan, n, env=self.env, field=self.field, cancelled=stale)
+            except PlanCancelled:
+                return
+            except Exception:  # the plan stays on screen without its bands
+                log.exception("ensemble of %d whale draws failed", n)
+                return
+            if stale():
+                return
+            with self._lock:
+                self._ensemble = (plan, result)
+            self._changed()
+
+        threading.Thread(target=work, name="mute-ensemble", daemon=True).start()
+
+    def ensemble_for(self, plan: Plan | None) -> EnsembleResult | None:
+        """The ensemble evaluation of ``plan`` if it is done (else None)."""
+        hit = self._ensemble
+        return hit[1] if hit is not None and plan is not None and hit[0] is plan else None
 
     def set_which(self, which: Which) -> None:
         """Follow the optimal or the baseline voyage of the plan."""
@@ -406,7 +445,7 @@ class ConsoleSession:
         if self.mode == "replay" and self.recording is not None:
             return series_from_recording(self.recording.recording)
         plan = self.state.plan
-        return series_from_plan(plan, self.which) if plan is not None else None
+        return series_from_plan(plan, self.which, self.ensemble_for(plan)) if plan is not None else None
 
     def route_lines(self) -> list[RouteLine]:
         """Voyages to draw: the plan's baseline and optimal, or the recorded track and its planned route."""
@@ -432,5 +471,6 @@ class ConsoleSession:
         ]
 
     def close(self) -> None:
+        self._closing.set()
         self.replanner.cancel()
         self.replanner.wait(10.0)

@@ -1,0 +1,100 @@
+"""The console's whale-uncertainty bands: every plan evaluated over an ensemble of whale draws.
+
+Headless: the session computes the ensemble in the background and the results series and charts
+carry the bands. Browser: the Results panel shows the ensemble line and the SEL chart.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from mute_console.console.session import ConsoleSession
+from mute_console.planning.ensemble import evaluate_ensemble
+from mute_console.planning.plan import Plan
+
+DRAWS = 4
+
+
+def wait_for(predicate: Callable[[], Any], timeout_s: float = 120.0, what: str = "condition") -> Any:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def test_session_adds_the_bands_once_the_ensemble_is_done(env, field, plan: Plan) -> None:
+    from panels.results import chart_data, uplot_bands, whale_legend_html
+
+    session = ConsoleSession(env=env, field=field)
+    session.ensemble_draws = DRAWS
+    changes: list[int] = []
+    session.on_voyage_changed(lambda _s: changes.append(1))
+    try:
+        session.open_scenario(plan.scenario, plan=False)
+        session.state.set_plan(plan)
+        series = wait_for(lambda: (s := session.results()) is not None and s.sel_bands and s, what="bands")
+        assert len(changes) >= 2  # the plan, then its bands
+        direct = evaluate_ensemble(plan, DRAWS, env=env, field=field)
+        for which in ("baseline", "optimal"):
+            np.testing.assert_allclose(series.sel_bands[which], direct.bands(which), equal_nan=True)
+            assert series.sel_bands[which].shape == (3, plan.optimal_exposure.times_s.size)
+        assert f"over {DRAWS} draws of the whales" in series.table_markdown()
+        data, configs, (lo, hi) = chart_data(series)["sel"]
+        clean, bands = uplot_bands(configs)
+        assert len(bands) == 2 and all("_band" not in c for c in clean)
+        for band in bands:
+            upper, lower = band["series"]
+            assert clean[upper]["label"].endswith("p90") and clean[lower]["label"].endswith("p10")
+            assert np.nanmin(data[lower]) >= lo and np.nanmax(data[upper]) <= hi
+        assert "J_s plan p10-p90" in whale_legend_html(series)
+    finally:
+        session.close()
+
+
+def test_no_bands_without_an_ensemble(env, field, plan: Plan) -> None:
+    from panels.results import chart_data, uplot_bands
+
+    session = ConsoleSession(env=env, field=field)
+    try:
+        session.open_scenario(plan.scenario, plan=False)
+        session.state.set_plan(plan)
+        series = session.results()
+        assert series is not None and not series.sel_bands and not series.ensemble_line
+        _, bands = uplot_bands(chart_data(series)["sel"][1])
+        assert bands == ()
+    finally:
+        session.close()
+
+
+@pytest.mark.slow
+def test_results_panel_shows_the_bands(browser: Any, env, field, plan: Plan, artifacts: Path) -> None:
+    from test_console_browser import open_page, screenshot, start_app
+
+    session = ConsoleSession(env=env, field=field)
+    session.ensemble_draws = DRAWS
+    session.open_scenario(plan.scenario, plan=False)
+    session.state.set_plan(plan)
+    session.scrub(0.0)
+    app = start_app(session)
+    page = None
+    try:
+        wait_for(lambda: session.ensemble_for(plan) is not None, what="the ensemble")
+        page = open_page(browser, app)
+        page.get_by_text("Whale positions uncertain").first.wait_for()
+        page.get_by_text("J_s plan p10-p90").first.wait_for()
+        chart = page.get_by_text("cumulative SEL per whale").first
+        chart.scroll_into_view_if_needed()
+        screenshot(page, artifacts / "console_ensemble_bands.png")
+    finally:
+        if page is not None:
+            page.close()
+        app.close()

@@ -293,8 +293,17 @@ def _random_velocity(n: int, speed: SpeedDistribution, rng: np.random.Generator)
     return np.column_stack([s * np.sin(heading), s * np.cos(heading)])
 
 
+def _streams(rng: _Streams | np.random.Generator, n: int) -> _Streams:
+    """``rng`` as :class:`_Streams` (a plain generator serves all ``n`` whales, as before groups)."""
+    return rng if isinstance(rng, _Streams) else _Streams([rng], [n])
+
+
 def _ou_step(
-    v: NDArray[np.float64], mu: NDArray[np.float64], dt: float, model: OUMotion, rng: _Streams
+    v: NDArray[np.float64],
+    mu: NDArray[np.float64],
+    dt: float,
+    model: OUMotion,
+    rng: _Streams | np.random.Generator,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact OU transition over ``dt`` (s): new velocity (m/s) and displacement (m), each (n, 2)."""
     tau, s2 = model.tau_s, model.sigma_m_s**2
@@ -304,7 +313,7 @@ def _ou_step(
     var_v = s2 * -np.expm1(-2.0 * h)
     var_x = s2 * tau**2 * (2.0 * h + 4.0 * np.expm1(-h) - np.expm1(-2.0 * h))
     cov = s2 * tau * one_minus_a**2
-    z = rng.standard_normal()
+    z = _streams(rng, v.shape[0]).standard_normal()
     dev = v - mu
     if var_v > 0.0:
         xi_v = np.sqrt(var_v) * z[0]
@@ -331,9 +340,10 @@ def _avoid(
     disp: NDArray[np.float64],
     vel: NDArray[np.float64],
     mu: NDArray[np.float64],
-    rng: _Streams,
+    rng: _Streams | np.random.Generator,
 ) -> NDArray[np.int64]:
     """Replace invalid moves in place (see the module docstring); return the indices that were changed."""
+    rng = _streams(rng, p.shape[0])
     target = p + disp
     ok = habitat.valid_moves(p[:, 0], p[:, 1], target[:, 0], target[:, 1], rng.groups(np.arange(p.shape[0])))
     bad = np.flatnonzero(~ok)

@@ -5,14 +5,18 @@ their output into a :class:`~mute_console.sim.state.TwinState`. Each
 :meth:`Simulation.step`:
 
 1. takes the external inputs queued in the state: ship fixes (ship agent),
-   whale detections (whale agent), then asks the optimisation agent whether a
+   whale detections (whale agent), other vessels' AIS reports (traffic
+   agent), then asks the optimisation agent whether a
    replan is due (a request, changed constraints, the interval, the end of an
    external fix feed) and replans;
 2. advances by one step of ``dt`` seconds. The step's instant is its midpoint
    ``t`` and it stands for ``[t - dt/2, t + dt/2]``: the ship (plan or
    external feed) and the whales (motion model) are put at ``t``, the exposure
    of that sample is metered with the planner's model and added to each
-   whale's SEL (the midpoint rule of the planner's exposure sampling);
+   whale's SEL (the midpoint rule of the planner's exposure sampling); once
+   any other vessel has been seen, their noise at the whales is metered too
+   (:mod:`~mute_console.sim.traffic`, the ``traffic`` state topic), and added to
+   the whales' levels, SEL and J_s only with ``traffic_in_objective``;
 3. paces to real time if asked, then writes ``clock``, ``ship`` and
    ``whales`` into the state, logs the step and calls the step hooks.
 
@@ -32,6 +36,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from mute_console.acoustics.bands import power_sum_db
 from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
 from mute_console.data.environment import Environment, load_environment
 from mute_console.data.geo import utm_to_latlon
@@ -41,10 +46,11 @@ from mute_console.planning.speed.problem import DEFAULT_GRID_STEP_M
 from mute_console.scenario import Scenario
 from mute_console.sim.clock import SimClock
 from mute_console.sim.logger import StepRecord, VoyageLogger
-from mute_console.sim.meter import ExposureMeter
+from mute_console.sim.meter import ExposureMeter, StepExposure, energy_to_sel_db
 from mute_console.sim.planner_agent import PlannerAgent
 from mute_console.sim.ship_agent import FIX_TIMEOUT_S, ShipAgent
-from mute_console.sim.state import ReplanStatus, TwinState, WhalesState
+from mute_console.sim.state import ReplanStatus, TrafficState, TwinState, WhalesState
+from mute_console.sim.traffic import TrafficAgent, TrafficMeter
 from mute_console.sim.whale_agent import WhaleAgent
 
 StepHook = Callable[[StepRecord], None]
@@ -58,7 +64,9 @@ class Simulation:
     as fast as possible. ``replan_interval_s`` (s of simulated time) adds
     periodic replans; ``grid_step_m`` (m) is the replans' exposure-table
     spacing. ``clock`` replaces the :class:`SimClock` (tests inject a fake
-    wall clock and sleep).
+    wall clock and sleep). ``traffic_in_objective`` adds other vessels' noise (AIS
+    reports in the state) to the whales' received levels, SEL and J_s; off, it is
+    metered and reported apart.
     """
 
     def __init__(
@@ -76,6 +84,7 @@ class Simulation:
         grid_step_m: float = DEFAULT_GRID_STEP_M,
         fix_timeout_s: float = FIX_TIMEOUT_S,
         clock: SimClock | None = None,
+        traffic_in_objective: bool = False,
     ) -> None:
         if step_s is not None and not (math.isfinite(step_s) and step_s > 0):
             raise MuteError(f"step_s must be a finite number of seconds > 0, got {step_s!r}")
@@ -93,6 +102,9 @@ class Simulation:
         self.ship = ShipAgent(scenario, plan.optimal, self.field.bands, fix_timeout_s=fix_timeout_s)
         self.whales = WhaleAgent(scenario, self.env)
         self.meter = ExposureMeter(scenario, self.field)
+        self.traffic = TrafficAgent(self.field.bands)
+        self.traffic_meter = TrafficMeter(self.traffic, self.field, scenario.environment.weighting)
+        self.traffic_in_objective = bool(traffic_in_objective)
         self.logger = VoyageLogger()
         self.planner = PlannerAgent(
             state, scenario, self.field, plan, optimizer=optimizer, interval_s=replan_interval_s,
@@ -166,6 +178,36 @@ class Simulation:
                     self.state.notify("info", f"whale {det.whale_id} added from a detection")
             except MuteError as exc:
                 self.state.notify("warning", str(exc))
+        for report in self.state.take_vessel_reports():
+            try:
+                new = report.has_position and report.mmsi not in self.traffic.seen
+                self.traffic.apply(report, t)
+                if new:
+                    self.state.notify("info", f"vessel {report.mmsi} seen on AIS")
+            except MuteError as exc:
+                self.state.notify("warning", f"AIS report ignored: {exc}")
+
+    def _traffic(
+        self, tk: float, dt: float, ids: tuple[str, ...], xy: np.ndarray, depth: np.ndarray, own: StepExposure
+    ) -> tuple[TrafficState | None, StepExposure]:
+        """The traffic term of this step (None before any vessel was seen) and the whales' exposure
+        with it added when it counts in the objective."""
+        if not self.traffic.seen:
+            return None, own
+        vessels = self.traffic.vessels(tk)
+        tx = self.traffic_meter.measure(dt, vessels, ids, xy, depth)
+        counted = self.traffic_in_objective
+        state = TrafficState(tk, vessels, ids, tx.received_db, tx.cumulative_sel_db, counted)
+        if not self.traffic_in_objective:
+            return state, own
+        total = np.array([self.meter.energy(w) + self.traffic_meter.energy(w) for w in ids])
+        both = StepExposure(
+            received_band_db=power_sum_db(np.stack([own.received_band_db, tx.received_band_db]), axis=0),
+            received_db=power_sum_db(np.stack([own.received_db, tx.received_db]), axis=0),
+            energy=own.energy + tx.energy,
+            cumulative_sel_db=energy_to_sel_db(total),
+        )
+        return state, both
 
     def _step_length(self, t: float) -> float:
         if self.step_s is not None:
@@ -230,6 +272,7 @@ class Simulation:
         xy, depth = self.whales.positions()
         ids = self.whales.ids
         exposure = self.meter.measure(tk, dt, (pose.x_m, pose.y_m), pose.speed_kn, ids, xy, depth)
+        traffic, exposure = self._traffic(tk, dt, ids, xy, depth, exposure)
         lat, lon = utm_to_latlon(xy[:, 0], xy[:, 1])
         whales = WhalesState(
             t_s=tk,
@@ -252,6 +295,8 @@ class Simulation:
         self.state.set_clock(tk)
         self.state.set_ship(ship)
         self.state.set_whales(whales)
+        if traffic is not None:
+            self.state.set_traffic(traffic)
         for hook in list(self._hooks):
             hook(record)
         self._t_s = self._snap(t + dt)
@@ -296,4 +341,19 @@ class Simulation:
             "external_fixes": self.external_fixes,
             "detections": self.detections,
             "eta_h": self.end_time_s / 3600.0,
+            "traffic": self.traffic_summary(),
+        }
+
+    def traffic_summary(self) -> dict[str, Any] | None:
+        """Other vessels seen on AIS and their SEL at each whale (dB re 1 uPa^2 h); None if none seen."""
+        if not self.traffic.seen:
+            return None
+        sel = self.traffic_meter.sel_db()
+        finite = [v for v in sel.values() if math.isfinite(v)]
+        return {
+            "vessels_seen": len(self.traffic.seen),
+            "reports": self.traffic.reports,
+            "in_objective": self.traffic_in_objective,
+            "per_whale_sel_db": sel,
+            "j_s_db": float(np.mean(finite)) if finite and len(finite) == len(sel) else None,
         }

@@ -32,8 +32,10 @@ from mute_console.errors import MuteError
 
 log = logging.getLogger(__name__)
 
-Topic = Literal["scenario", "constraints", "plan", "clock", "ship", "whales", "replan", "notice"]
-TOPICS: tuple[Topic, ...] = ("scenario", "constraints", "plan", "clock", "ship", "whales", "replan", "notice")
+Topic = Literal["scenario", "constraints", "plan", "clock", "ship", "whales", "replan", "notice", "traffic"]
+TOPICS: tuple[Topic, ...] = (
+    "scenario", "constraints", "plan", "clock", "ship", "whales", "replan", "notice", "traffic",
+)  # fmt: skip
 """What a subscriber can listen to; the value passed is the matching attribute of :class:`TwinState`."""
 
 Callback = Callable[[str, Any], None]
@@ -149,6 +151,72 @@ class WhaleDetection:
 
 
 @dataclass(frozen=True)
+class VesselReport:
+    """One decoded AIS message about a vessel: a position report (``lat``/``lon`` set) or static data.
+
+    Speeds kn, angles deg true, length m; ``None`` where the message does not carry the
+    field or marks it "not available". ``own`` is True for the bridge's own ship
+    (``!AIVDO``). ``t_s`` is the simulation time it applies to (s; None = now).
+    """
+
+    mmsi: int
+    msg_type: int
+    own: bool = False
+    lat: float | None = None
+    lon: float | None = None
+    sog_kn: float | None = None
+    cog_deg: float | None = None
+    heading_deg: float | None = None
+    name: str = ""
+    ais_type: int | None = None
+    length_m: float | None = None
+    t_s: float | None = None
+
+    @property
+    def has_position(self) -> bool:
+        return self.lat is not None and self.lon is not None
+
+
+@dataclass(frozen=True)
+class TrafficVessel:
+    """Another vessel seen on AIS, at one instant (dead-reckoned from its last report)."""
+
+    mmsi: int
+    name: str
+    ais_type: int | None
+    length_m: float
+    """Length (m): AIS bow + stern, else the JE reference length (see ``notes``)."""
+    je_class: str
+    t_s: float
+    x_m: float
+    y_m: float
+    lat: float
+    lon: float
+    sog_kn: float
+    cog_deg: float
+    source_level_db: float
+    """Broadband source level (dB re 1 uPa m); NaN when not underway (no level)."""
+    last_report_s: float
+    """Simulation time of its last position report (s)."""
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class TrafficState:
+    """All other vessels now and their noise at the whales (the "traffic" received-level term)."""
+
+    t_s: float
+    vessels: tuple[TrafficVessel, ...]
+    whale_ids: tuple[str, ...]
+    received_db: NDArray[np.float64]
+    """Broadband traffic received level per whale now (dB re 1 uPa), (n_whale,); -inf: none."""
+    cumulative_sel_db: NDArray[np.float64]
+    """Traffic SEL per whale since departure (dB re 1 uPa^2 h), (n_whale,)."""
+    in_objective: bool = False
+    """True when the whales' received levels, SEL and J_s include this term."""
+
+
+@dataclass(frozen=True)
 class Notice:
     """A one-line message for the operator (``level`` ``info``, ``warning`` or ``error``)."""
 
@@ -166,6 +234,7 @@ class _Slots:
     whales: WhalesState | None = None
     replan: ReplanStatus = field(default_factory=ReplanStatus)
     notice: Notice | None = None
+    traffic: TrafficState | None = None
 
 
 class TwinState:
@@ -183,6 +252,7 @@ class TwinState:
         self._replan_requests: list[str] = []
         self._ship_fixes: list[ShipFix] = []
         self._detections: list[WhaleDetection] = []
+        self._vessel_reports: list[VesselReport] = []
 
     # ------------------------------------------------------------ reading
     @property
@@ -217,6 +287,10 @@ class TwinState:
     @property
     def notice(self) -> Notice | None:
         return self._slots.notice
+
+    @property
+    def traffic(self) -> TrafficState | None:
+        return self._slots.traffic
 
     # ---------------------------------------------------- subscriptions
     def subscribe(self, topic: str, callback: Callback) -> Callable[[], None]:
@@ -290,6 +364,9 @@ class TwinState:
     def set_replan(self, status: ReplanStatus) -> None:
         self._set("replan", status)
 
+    def set_traffic(self, traffic: TrafficState | None) -> None:
+        self._set("traffic", traffic)
+
     def notify(self, level: Literal["info", "warning", "error"], message: str) -> None:
         """Tell the operator something (one line)."""
         self._set("notice", Notice(level, message))
@@ -327,4 +404,15 @@ class TwinState:
         """Pending whale detections, oldest first; clears them."""
         with self._lock:
             out, self._detections = self._detections, []
+        return out
+
+    def submit_vessel_report(self, report: VesselReport) -> None:
+        """Queue an AIS report of another vessel (drained by :meth:`take_vessel_reports`)."""
+        with self._lock:
+            self._vessel_reports.append(report)
+
+    def take_vessel_reports(self) -> list[VesselReport]:
+        """Pending AIS reports of other vessels, oldest first; clears them."""
+        with self._lock:
+            out, self._vessel_reports = self._vessel_reports, []
         return out

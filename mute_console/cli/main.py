@@ -40,6 +40,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "mute_console.cli.simulate_cmd",
     "mute_console.cli.replay_cmd",
     "mute_console.cli.serve_cmd",
+    "mute_console.cli.ais_send_cmd",
 )
 
 MAX_ERROR_CHARS = 400

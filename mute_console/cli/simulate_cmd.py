@@ -5,6 +5,12 @@ or plans first), then runs the simulation as fast as it can (or paced with
 ``--real-time-factor``), optionally recording every topic to MCAP
 (``--record``) and serving it over ROS 2 (``--ros``). Prints per-whale SEL and
 J_s against what the plan predicted.
+
+``--ais-udp PORT`` listens for live AIS (NMEA 0183 over UDP, :mod:`mute_console.io.ais_udp`):
+own-ship fixes (``!AIVDO``, or ``--own-mmsi``) drive the ship as ``/ship/external_fix`` does,
+other vessels are metered at the whales as a "traffic" term (in J_s only with
+``--traffic-in-objective``). The run is then paced at real time unless ``--real-time-factor``
+says otherwise (``mute ais-send --speed 60`` pairs with ``--real-time-factor 60``).
 """
 
 from __future__ import annotations
@@ -16,7 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from mute_console.cli._args import float_in, positive
+from mute_console.cli._args import float_in, int_in, positive
 from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
 from mute_console.outputs import check_output_file
 
@@ -53,10 +59,23 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="also replan every this many simulated s",
     )  # fmt: skip
     parser.add_argument("--log", default=None, metavar="STEPS.csv", help="write the step log as CSV")
+    parser.add_argument(
+        "--ais-udp", type=int_in(1, 65535), default=None, metavar="PORT",
+        help="listen for live AIS (NMEA !AIVDM/!AIVDO) on this UDP port: own ship drives the twin",
+    )  # fmt: skip
+    parser.add_argument("--ais-host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    parser.add_argument(
+        "--own-mmsi", type=int_in(1, 999_999_999), default=None, metavar="N",
+        help="MMSI of the own ship in the AIS feed (default: !AIVDO sentences only)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--traffic-in-objective", action="store_true",
+        help="count other vessels' noise in the whales' SEL and J_s (default: reported apart)",
+    )  # fmt: skip
     parser.add_argument("--no-progress", action="store_true", help="no optimiser progress bar on stderr")
     add_tl_flags(parser)
     add_json_flag(parser)
-    parser.set_defaults(func=_simulate)
+    parser.set_defaults(func=_simulate_with_ais)
 
 
 def _recorder(state: Any, path: Path, metadata: dict[str, str]) -> Any:
@@ -79,7 +98,25 @@ def _bridge(state: Any) -> Any:
     return RosBridge(state)
 
 
-def _simulate(args: argparse.Namespace) -> int:
+def _simulate_with_ais(args: argparse.Namespace) -> int:
+    """``--ais-udp``: bind the receiver before any slow work (a busy port fails at once), run, close it."""
+    from mute_console.errors import MuteError
+
+    for flag, value in (("--own-mmsi", args.own_mmsi), ("--traffic-in-objective", args.traffic_in_objective)):
+        if value and args.ais_udp is None:
+            raise MuteError(f"{flag} applies to a live AIS feed: give --ais-udp PORT too")
+    if args.ais_udp is None:
+        return _simulate(args)
+    from mute_console.io.ais_udp import AisUdpReceiver
+
+    receiver = AisUdpReceiver(args.ais_udp, lambda _report: None, host=args.ais_host)
+    try:
+        return _simulate(args, receiver)
+    finally:
+        receiver.close()
+
+
+def _simulate(args: argparse.Namespace, receiver: Any = None) -> int:
     import numpy as np
 
     from mute_console.data.environment import load_environment
@@ -163,11 +200,23 @@ def _simulate(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         if record is not None:
             recorder = stack.enter_context(_recorder(state, record, metadata))
+        rtf = args.real_time_factor
+        if receiver is not None and rtf is None:
+            rtf = 1.0  # a live feed runs in real time
         sim = Simulation(
             state, scenario, env=env, field=field, plan=plan, step_s=args.step_s,
-            real_time_factor=args.real_time_factor, optimizer=args.optimizer,
-            replan_interval_s=args.replan_interval_s,
+            real_time_factor=rtf, optimizer=args.optimizer,
+            replan_interval_s=args.replan_interval_s, traffic_in_objective=args.traffic_in_objective,
         )  # fmt: skip
+        feed_counts = None
+        if receiver is not None:
+            from mute_console.io.ais_udp import twin_feed
+
+            receiver.on_report, feed_counts = twin_feed(state, args.own_mmsi)
+            receiver.start()
+            own = f"MMSI {args.own_mmsi} and !AIVDO" if args.own_mmsi else "!AIVDO sentences"
+            print(f"info: listening for AIS on {receiver.url} (own ship: {own}), "
+                  f"{rtf:g}x real time", file=sys.stderr, flush=True)  # fmt: skip
         if args.ros:
             bridge = _bridge(state)
             bridge.start()
@@ -222,6 +271,9 @@ def _simulate(args: argparse.Namespace) -> int:
         "recording": str(record) if record is not None else None,
         "log": str(log_path) if log_path is not None else None,
         "ros": bool(args.ros),
+        "external_fixes": summary["external_fixes"],
+        "traffic": summary["traffic"],
+        "ais": _ais_result(receiver, feed_counts, state) if receiver is not None else None,
         "notices": notices,
         "warnings": warnings,
     }
@@ -239,4 +291,32 @@ def _simulate(args: argparse.Namespace) -> int:
     print(f"  J_s {result['j_s_db']:.2f} dB re 1 uPa^2 h{planned_j}; replans {result['replans']}")
     if record is not None:
         print(f"  recording: {record}")
+    if result["ais"] is not None:
+        a = result["ais"]
+        print(f"  AIS on {a['listen']}: {a['datagrams']} datagrams, {a['own_fixes']} own-ship fixes, "
+              f"{a['traffic_reports']} reports of {a['traffic_vessels']} other vessels, "
+              f"{a.get('bad checksum', 0)} bad checksums")  # fmt: skip
+    if result["traffic"] is not None:
+        t = result["traffic"]
+        j = "-" if t["j_s_db"] is None else f"{t['j_s_db']:.2f}"
+        counted = "counted in J_s" if t["in_objective"] else "not in J_s"
+        print(f"  traffic ({t['vessels_seen']} vessels, {counted}): mean SEL {j} dB re 1 uPa^2 h")
     return 0
+
+
+def _ais_result(receiver: Any, counts: Any, state: Any) -> dict[str, Any]:
+    """The ``ais`` section of the result: the receiver's and the feed's counts, where the ship ended."""
+    out: dict[str, Any] = {**receiver.summary(), **(counts.summary() if counts is not None else {})}
+    ship = state.ship
+    out["ship_final"] = (
+        None if ship is None
+        else {"t_s": ship.t_s, "lat": ship.lat, "lon": ship.lon, "speed_kn": ship.speed_kn,
+              "external": ship.external}
+    )  # fmt: skip
+    traffic = state.traffic
+    out["vessels_final"] = [
+        {"mmsi": v.mmsi, "name": v.name, "ais_type": v.ais_type, "je_class": v.je_class, "lat": v.lat,
+         "lon": v.lon, "sog_kn": v.sog_kn, "source_level_db": v.source_level_db}
+        for v in (traffic.vessels if traffic is not None else ())
+    ]  # fmt: skip
+    return out

@@ -3,18 +3,25 @@
 In replay mode the ship, whales, levels and SEL are the recording's
 (``mute serve --replay FILE`` or the Open button); in live mode (``--ros``
 or ``--live``) the simulation, and through the ROS 2 bridge external
-topics, move them, and What-if changes go to the twin's planner.
+topics, move them, and What-if changes go to the twin's planner. With a live
+AIS feed (``--ais-udp``) the panel lists the other vessels and their noise at
+the whales (the "traffic" term, dB re 1 uPa now and SEL dB re 1 uPa^2 h).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+import threading
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import viser
 
+from mute_console.console.levels import level_text
 from mute_console.errors import MuteError
+from mute_console.sim.state import TrafficState
 
 if TYPE_CHECKING:
     from scene.app import ConsoleApp
@@ -41,6 +48,29 @@ def mode_markdown(app: ConsoleApp) -> str:
     return f"**plan** of {plan.scenario.name}: scrub with the timeline, replan with What-if"
 
 
+TRAFFIC_REFRESH_S = 1.0
+"""The traffic list is redrawn at most this often (s): the twin publishes it every step."""
+
+
+def traffic_markdown(traffic: TrafficState | None) -> str:
+    """Other vessels on AIS and their noise at each whale, as markdown."""
+    if traffic is None:
+        return ""
+    counted = "counted in J_s" if traffic.in_objective else "not counted in J_s"
+    lines = [f"**Traffic (AIS)**: {len(traffic.vessels)} vessels, {counted}", "",
+             "| vessel | class | kn | SL dB re 1 µPa m |", "|---|---|---:|---:|"]  # fmt: skip
+    for v in sorted(traffic.vessels, key=lambda v: v.mmsi):
+        name = f"{v.name} ({v.mmsi})" if v.name else str(v.mmsi)
+        sl = f"{v.source_level_db:.1f}" if math.isfinite(v.source_level_db) else "- (not underway)"
+        lines.append(f"| {name} | {v.je_class} | {v.sog_kn:.1f} | {sl} |")
+    if traffic.whale_ids:
+        lines += ["", "| whale | traffic now dB re 1 µPa | traffic SEL dB re 1 µPa² h |", "|---|---:|---:|"]
+        rows = zip(traffic.whale_ids, traffic.received_db, traffic.cumulative_sel_db, strict=True)
+        for wid, now, sel in rows:
+            lines.append(f"| {wid} | {level_text(float(now))} | {level_text(float(sel), 2)} |")
+    return "\n".join(lines)
+
+
 def _client(event: viser.GuiEvent) -> int | None:
     return event.client.client_id if event.client is not None else None
 
@@ -51,6 +81,10 @@ class LivePanel:
     recording: viser.GuiDropdownHandle[str] | None
     open: viser.GuiButtonHandle | None
     back: viser.GuiButtonHandle
+    traffic: viser.GuiMarkdownHandle | None = None
+    _shown_s: float = field(default=0.0, repr=False)
+    _mmsis: frozenset[int] = field(default=frozenset(), repr=False)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
 
 def install(server: viser.ViserServer, app: ConsoleApp) -> LivePanel:
@@ -65,7 +99,19 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> LivePanel:
         back = server.gui.add_button(
             "Back to scenario", hint="reload the scenario file shown before the replay and plan it"
         )
-    panel = LivePanel(mode, recording, open_button, back)
+        traffic = server.gui.add_markdown(traffic_markdown(session.state.traffic))
+    panel = LivePanel(mode, recording, open_button, back, traffic)
+
+    def show_traffic(_topic: str, value: TrafficState | None) -> None:
+        with panel._lock:
+            now = time.monotonic()
+            fresh = frozenset(v.mmsi for v in value.vessels) if value is not None else frozenset()
+            if fresh == panel._mmsis and now - panel._shown_s < TRAFFIC_REFRESH_S:
+                return
+            panel._shown_s, panel._mmsis = now, fresh
+        traffic.content = traffic_markdown(value)
+
+    session.state.subscribe("traffic", show_traffic)
 
     if open_button is not None and recording is not None:
 

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from mute_console.console.noise_map import NoiseMap
 from mute_console.console.session import ConsoleSession
-from mute_console.sim.state import ShipState, WhalesState
+from mute_console.sim.state import ShipState, TrafficState, WhalesState
 from scene.bathymetry import BathymetryLayer
 from scene.camera import CameraControl
 from scene.frame import SceneFrame
@@ -30,6 +30,7 @@ from scene.lanes import LanesLayer
 from scene.noise import NoiseLayer
 from scene.routes import RoutesLayer
 from scene.ship import ShipLayer
+from scene.traffic import TrafficLayer
 from scene.whales import WhalesLayer
 
 TRAIL_SPAN_S = 3600.0
@@ -69,6 +70,7 @@ class SceneLayers:
         self.ship = ShipLayer(server, self.frame)
         self.whales = WhalesLayer(server, self.frame)
         self.whales.exaggeration = exaggeration
+        self.traffic = TrafficLayer(server, self.frame)
         self.noise = NoiseLayer(
             server,
             NoiseMap(env.grid, session.field, half_width_m=noise_half_width_m, cell_m=noise_cell_m),
@@ -83,6 +85,7 @@ class SceneLayers:
         self._settle_timer: threading.Timer | None = None
         session.state.subscribe("ship", self._on_ship)
         session.state.subscribe("whales", self._on_whales)
+        session.state.subscribe("traffic", self._on_traffic)
         session.on_voyage_changed(lambda _s: self._voyage_changed())
         self.show_routes()
         if session.state.ship is not None:
@@ -126,6 +129,9 @@ class SceneLayers:
                 self.noise.request(ship)
             self.camera.ship_moved(self.ship.position_km)
         self.updates += 1
+
+    def _on_traffic(self, _topic: str, traffic: TrafficState | None) -> None:
+        self.traffic.update(traffic)
 
     def _on_whales(self, _topic: str, whales: WhalesState | None) -> None:
         if self.dragging:  # markers only; labels and trails once the slider is still

@@ -4,8 +4,9 @@ Binds to 127.0.0.1 by default; any other address prints a warning (the
 console has no authentication). The scenario's plan is taken from the plan
 cache or planned in the background while the console is already up
 (progress in the What-if panel). ``--replay`` shows a recording, ``--live``
-runs the twin in real time, ``--ros`` also serves it over ROS 2. Runs until
-Ctrl-C.
+runs the twin in real time, ``--ros`` also serves it over ROS 2; with
+``--ais-udp PORT`` live AIS (NMEA over UDP) drives the twin's ship (``!AIVDO`` or
+``--own-mmsi``) and shows the other vessels. Runs until Ctrl-C.
 """
 
 from __future__ import annotations
@@ -55,12 +56,25 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )  # fmt: skip
     parser.add_argument("--no-plan-cache", action="store_true", help="always plan, never reuse a stored plan")
     parser.add_argument(
+        "--ais-udp", type=int_in(1, 65535), default=None, metavar="PORT",
+        help="live: listen for AIS (NMEA !AIVDM/!AIVDO) on this UDP port; own ship drives the twin",
+    )  # fmt: skip
+    parser.add_argument("--ais-host", default="127.0.0.1", help="AIS: address to listen on (127.0.0.1)")
+    parser.add_argument(
+        "--own-mmsi", type=int_in(1, 999_999_999), default=None, metavar="N",
+        help="MMSI of the own ship in the AIS feed (default: !AIVDO sentences only)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--traffic-in-objective", action="store_true",
+        help="live: count other vessels' noise in the whales' SEL and J_s (default: shown apart)",
+    )  # fmt: skip
+    parser.add_argument(
         "--ensemble", type=int_in(0, 200), default=20, metavar="N",
         help="evaluate each plan over N whale draws: the SEL chart's uncertainty bands (0: off; default 20)",
     )  # fmt: skip
     add_tl_flags(parser)
     add_json_flag(parser)
-    parser.set_defaults(func=_serve)
+    parser.set_defaults(func=_serve_with_ais)
 
 
 def check_host(host: str) -> str | None:
@@ -100,7 +114,29 @@ def check_bind(host: str) -> None:
             ) from None
 
 
-def _serve(args: argparse.Namespace) -> int:
+def _serve_with_ais(args: argparse.Namespace) -> int:
+    """``--ais-udp``: check the AIS options, bind the receiver before any slow work, serve, close it."""
+    from mute_console.errors import MuteError
+
+    live = args.live or args.ros
+    for flag, value in (("--own-mmsi", args.own_mmsi), ("--traffic-in-objective", args.traffic_in_objective)):
+        if value and args.ais_udp is None:
+            raise MuteError(f"{flag} applies to a live AIS feed: give --live --ais-udp PORT too")
+    if args.ais_udp is None:
+        return _serve(args)
+    if not live:
+        raise MuteError("--ais-udp feeds the live twin: add --live (or --ros)")
+    check_bind(args.host)
+    from mute_console.io.ais_udp import AisUdpReceiver
+
+    receiver = AisUdpReceiver(args.ais_udp, lambda _report: None, host=args.ais_host)
+    try:
+        return _serve(args, receiver)
+    finally:
+        receiver.close()
+
+
+def _serve(args: argparse.Namespace, receiver: Any = None) -> int:
     from mute_console.errors import MuteError
     from mute_console.paths import SCENARIOS_DIR
 
@@ -157,7 +193,13 @@ def _serve(args: argparse.Namespace) -> int:
             from mute_console.console.live import LiveTwin
 
             app.live = LiveTwin(session, session.state.scenario, plan, ros=args.ros,
-                                real_time_factor=args.real_time_factor).start()  # fmt: skip
+                                real_time_factor=args.real_time_factor,
+                                traffic_in_objective=args.traffic_in_objective).start()  # fmt: skip
+            if receiver is not None:
+                from mute_console.io.ais_udp import twin_feed
+
+                receiver.on_report, _counts = twin_feed(session.state, args.own_mmsi)
+                app.live.ais = receiver.start()
             session.refresh()
         info = {
             "url": app.url,
@@ -167,13 +209,16 @@ def _serve(args: argparse.Namespace) -> int:
             "scenario": session.state.scenario.name if session.state.scenario is not None else None,
             "replay": args.replay,
             "propagation": field.name,
+            "ais": receiver.url if receiver is not None else None,
         }
         if app.port != args.port:
             print(f"warning: port {args.port} is busy; the console uses port {app.port}", file=sys.stderr)
         if args.json:
             print_json(info)
         else:
-            print(f"MUTE console on {app.url} ({session.mode} mode, propagation {field.name}); Ctrl-C stops")
+            ais = f", AIS on {receiver.url}" if receiver is not None else ""
+            mode = f"{session.mode} mode, propagation {field.name}{ais}"
+            print(f"MUTE console on {app.url} ({mode}); Ctrl-C stops")
         sys.stdout.flush()
         while True:
             time.sleep(1.0)

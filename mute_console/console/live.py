@@ -34,6 +34,7 @@ class LiveTwin:
         ros: bool = False,
         real_time_factor: float | None = 60.0,
         domain_id: int | None = None,
+        traffic_in_objective: bool = False,
     ) -> None:
         from mute_console.sim.runner import Simulation
 
@@ -45,8 +46,10 @@ class LiveTwin:
             session.state.set_scenario(scenario)
         self.simulation = Simulation(
             session.state, scenario, env=session.env, field=session.field, plan=plan,
-            real_time_factor=real_time_factor,
+            real_time_factor=real_time_factor, traffic_in_objective=traffic_in_objective,
         )  # fmt: skip
+        self.ais: Any = None
+        """A live AIS receiver feeding the twin (``mute serve --ais-udp``), described and closed with it."""
         self.bridge: Any = None
         if ros:
             try:
@@ -61,7 +64,8 @@ class LiveTwin:
     def description(self) -> str:
         rtf = f"{self.real_time_factor:g}x real time" if self.real_time_factor else "as fast as possible"
         ros = ", on ROS 2" if self.ros else ""
-        return f"simulation of {self.simulation.scenario.name} at {rtf}{ros}"
+        ais = f", AIS from {self.ais.url}" if self.ais is not None else ""
+        return f"simulation of {self.simulation.scenario.name} at {rtf}{ros}{ais}"
 
     def start(self) -> LiveTwin:
         if self.bridge is not None:
@@ -86,6 +90,8 @@ class LiveTwin:
 
     def close(self) -> None:
         self.simulation.stop()
+        if self.ais is not None:
+            self.ais.close()
         self._thread.join(5.0)
         if self.bridge is not None:
             self.bridge.close()

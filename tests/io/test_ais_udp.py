@@ -155,6 +155,9 @@ def test_ais_send_replays_the_sample(capsys: pytest.CaptureFixture[str]) -> None
         (["ais-send", "--file", str(SAMPLE), "--port", "10110", "--speed", "0"], "--speed"),
         (["simulate", "--scenario", str(SCENARIOS_DIR / "C1M2.yaml"), "--own-mmsi", "5"], "--own-mmsi"),
         (["simulate", "--scenario", str(SCENARIOS_DIR / "C1M2.yaml"), "--ais-udp", "0"], "--ais-udp"),
+        (["serve", "--ais-udp", "10110"], "--ais-udp feeds the live twin: add --live"),
+        (["serve", "--live", "--own-mmsi", "5"], "--own-mmsi"),
+        (["serve", "--live", "--ais-udp", "65536"], "--ais-udp"),
     ],
 )
 def test_bad_ais_input_is_one_line(argv: list[str], words: str, capsys: pytest.CaptureFixture[str]) -> None:
@@ -172,6 +175,15 @@ def test_simulate_refuses_a_busy_ais_port(capsys: pytest.CaptureFixture[str]) ->
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and f"--ais-udp {port}" in err[0] and "port in use" in err[0]
     assert time.monotonic() - t0 < 30.0  # refused before loading and planning
+
+
+def test_serve_refuses_a_busy_ais_port(capsys: pytest.CaptureFixture[str]) -> None:
+    port = free_udp_port()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
+        busy.bind(("127.0.0.1", port))
+        code = main(["serve", "--live", "--tl", "analytic", "--ais-udp", str(port)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and f"--ais-udp {port}" in err[0] and "port in use" in err[0]
 
 
 # --------------------------------------------------------------------- the twin on a live feed
@@ -286,3 +298,56 @@ def test_sigint_stops_a_live_run_cleanly(tmp_path: Path) -> None:
     assert any(line.strip() == "interrupted" for line in err) and not any("Traceback" in x for x in err)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as again:  # the port is free again
         again.bind(("127.0.0.1", port))
+
+
+def free_tcp_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.mark.slow
+def test_serve_live_listens_for_ais_and_stops_on_sigint(tmp_path: Path) -> None:
+    udp, http = free_udp_port(), free_tcp_port()
+    proc = subprocess.Popen(
+        [*MUTE, "serve", "--live", "--scenario", str(ais_scenario(tmp_path)), "--tl", "analytic", "--port",
+         str(http), "--ais-udp", str(udp), "--own-mmsi", str(OWN_MMSI), "--no-plan-cache", "--ensemble", "0",
+         "--json"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=PROJECT_ROOT,
+        preexec_fn=_interruptible,
+    )  # fmt: skip
+    lines: list[str] = []
+    errors: list[str] = []
+    done = threading.Event()
+
+    def read() -> None:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            lines.append(line)
+            if line.rstrip() == "}":
+                done.set()
+
+    def read_err() -> None:
+        assert proc.stderr is not None
+        errors.extend(proc.stderr)
+
+    threading.Thread(target=read, daemon=True).start()
+    err_reader = threading.Thread(target=read_err, daemon=True)
+    err_reader.start()
+    try:
+        assert done.wait(RUN_TIMEOUT_S), "no startup line from mute serve"
+        info = json.loads("".join(lines))
+        assert info["mode"] == "live" and info["port"] == http and info["ais"] == f"udp://127.0.0.1:{udp}"
+        assert send_nmea(nmea_lines(SAMPLE)[:20], udp, speed=1e5)["sent"] == 20
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(60) == 0
+        err_reader.join(10.0)
+        err = "".join(errors)
+        assert "stopping the console" in err and "Traceback" not in err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as again:
+        again.bind(("127.0.0.1", udp))

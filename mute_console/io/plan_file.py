@@ -59,11 +59,13 @@ def plan_legs(voyage: Voyage) -> list[dict[str, Any]]:
     return legs
 
 
-def write_plan(plan: Plan, out: Path, schedule: Schedule | None = None) -> tuple[Path, Path]:
-    """Write ``out/plan.json`` (summary + optimal legs + ``schedule`` if given) and ``out/plan.csv``
-    (one row per leg) atomically."""
+def write_plan(
+    plan: Plan, out: Path, schedule: Schedule | None = None, extra: dict[str, Any] | None = None
+) -> tuple[Path, Path]:
+    """Write ``out/plan.json`` (summary, ``extra`` keys, optimal legs, ``schedule`` if given) and
+    ``out/plan.csv`` (one row per leg) atomically."""
     legs = plan_legs(plan.optimal)
-    doc: dict[str, Any] = {**plan.summary(), "legs": legs}
+    doc: dict[str, Any] = {**plan.summary(), **(extra or {}), "legs": legs}
     if schedule is not None:
         doc["schedule"] = schedule.to_dict()
     json_path, csv_path = out / PLAN_JSON, out / PLAN_CSV

@@ -44,7 +44,7 @@ def save_figure(fig: Any, out: str | Path, what: str = "figure", **savefig: Any)
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, **savefig)
     except OSError as exc:
-        raise MuteError(f"cannot write {what} {path}: {_reason(exc)}") from None
+        raise MuteError(f"cannot write {what} {final_name(path)}: {_reason(exc)}") from None
     finally:
         pyplot = sys.modules.get("matplotlib.pyplot")
         if pyplot is not None:  # pyplot keeps every figure it made until it is closed
@@ -133,6 +133,15 @@ def partial_name(path: Path) -> Path:
     It keeps the suffix (matplotlib picks the figure format from it) and says it is partial.
     """
     return path.with_name(f".{path.stem}.{os.getpid()}.partial{path.suffix}")
+
+
+def final_name(path: Path) -> Path:
+    """The file a :func:`partial_name` stands for (``path`` itself if it is not a partial name)."""
+    match = _PARTIAL.fullmatch(path.name)
+    return path.with_name(match.group(1) + (match.group(2) or "")) if match else path
+
+
+_PARTIAL = re.compile(r"\.(.+)\.\d+\.partial(\.[^.]*)?")
 
 
 @contextlib.contextmanager

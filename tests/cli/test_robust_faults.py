@@ -238,8 +238,8 @@ def test_signals_during_simulate_record_and_plan_out(twin: tuple[Path, Path], tm
                 assert load_recording(out / "r.mcap").complete
 
 
-PRECOMPUTE = ["tl", "precompute", "--model", "analytic", "--limit-sources", "16", "--radials", "8",
-              "--radius-km", "3", "--bands", "125", "1000", "--workers", "1", "--no-progress",
+PRECOMPUTE = ["tl", "precompute", "--model", "analytic", "--limit-sources", "40", "--radials", "24",
+              "--radius-km", "4", "--bands", "63", "125", "250", "1000", "--workers", "1", "--no-progress",
               "--out", "t.nc"]  # fmt: skip
 """A small analytic table: many quick sources, so a signal lands between part files."""
 
@@ -260,12 +260,12 @@ def test_signals_during_tl_precompute_keep_the_parts_and_resume(tmp_path: Path) 
     for sig, (out, proc) in runs.items():
         parts = out / "t.nc.parts"
         t0 = time.monotonic()
-        while not any(parts.glob("src_*.nc")):
-            assert proc.poll() is None, f"ended before its first part: {proc.communicate()}"
+        while not any(parts.glob("src_*.nc")) and proc.poll() is None:
             assert time.monotonic() - t0 < 300, "no part file after 300 s"
-            time.sleep(0.05)
-        time.sleep(rng.uniform(0.0, 1.0))
-        proc.send_signal(sig)
+            time.sleep(0.02)
+        time.sleep(rng.uniform(0.0, 0.5))
+        if proc.poll() is None:  # a run that finished first is checked as a finished one
+            proc.send_signal(sig)
     finished = _start(PRECOMPUTE, reference)
     for sig, (out, proc) in runs.items():
         _, stderr = proc.communicate(timeout=300)

@@ -133,7 +133,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
             )
             orders = {
                 "max_change_kn_per_10min": server.gui.add_text(
-                    "Max change (kn/10 min)", "1", hint="fastest speed change; empty: no limit"
+                    "Rate (kn per 10 min)", "1", hint="fastest speed change; empty: no limit"
                 ),
                 "min_interval_min": server.gui.add_text(
                     "Min between orders (min)", "30", hint="hold each ordered speed this long; empty: none"

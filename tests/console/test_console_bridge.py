@@ -105,7 +105,7 @@ def test_speed_orders_in_the_what_if_panel_reach_the_plan(
     try:
         page.get_by_text("Limit speed orders", exact=True).first.click()
         _wait(lambda: app.panels["what_if"].orders_on.value, 30, "the box ticked")
-        _input(page, "Max change (kn/10 min)").fill("1")
+        _input(page, "Rate (kn per 10 min)").fill("1")
         _input(page, "Min between orders (min)").fill("30")
         _input(page, "Max orders").fill("two")
         page.get_by_role("button", name="Replan").dispatch_event("click")

@@ -23,8 +23,14 @@ both scaled to [0, 1], the knee is the point farthest below the straight line
 from the earliest to the latest ETA: the ETA beyond which each further hour
 buys markedly less quiet. None when fewer than three points are feasible, when
 the optimal J_s varies by less than :data:`FLAT_DB` over them (a flat curve has
-no knee: the optimiser's spread would pick one at random), or when no point
-lies below the line.
+no knee: the optimiser's spread would pick one at random), when J_s rises by
+more than :data:`FLAT_DB` from one ETA to a later one (Kneedle needs a monotone
+curve), or when no point lies below the line.
+
+Moving whales: every ETA samples the whales' motion on its own time grid (as
+``mute plan`` at that ETA does), and the tracks differ between grids, so for
+the M2 cases the curve mixes whale realisations and the baseline's J_s jumps
+too; the gap to the baseline at each ETA is the comparable figure.
 
 An ETA whose synthetic baseline cannot be built (e.g. with the ECHO slowdown
 the baseline cannot make a short ETA) is reported infeasible too: the point
@@ -174,7 +180,7 @@ def knee_point(points: list[TradeoffPoint]) -> TradeoffPoint | None:
         return None
     x = np.array([p.eta_h for p in pts])
     y = np.array([float(p.j_s_db) for p in pts])  # type: ignore[arg-type]
-    if np.ptp(x) <= 0 or np.ptp(y) < FLAT_DB:
+    if np.ptp(x) <= 0 or np.ptp(y) < FLAT_DB or np.any(np.diff(y) > FLAT_DB):
         return None
     xn = (x - x[0]) / (x[-1] - x[0])
     yn = (y - y.min()) / np.ptp(y)

@@ -70,6 +70,10 @@ def test_grid_knee_and_fuel_model() -> None:
     pts = [TradeoffPoint(e, True, j_s_db=j) for e, j in [(10, 120.0), (11, 112.0), (12, 110.0), (13, 109.5)]]
     flat = [TradeoffPoint(e, True, j_s_db=100 + 0.1 * (e % 2)) for e in range(10, 15)]
     assert knee_point(flat) is None  # a flat curve has no knee
+    bumpy = [
+        TradeoffPoint(e, True, j_s_db=j) for e, j in [(10, 120.0), (11, 110.0), (12, 114.0), (13, 104.0)]
+    ]
+    assert knee_point(bumpy) is None  # nor one that is not monotone
     assert knee_point(pts) is pts[1]
     assert knee_point(pts[:2]) is None
     fuel = FuelModel.for_ship("other", 208.8, 11.0)

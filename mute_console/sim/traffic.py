@@ -4,7 +4,8 @@
 (:class:`~mute_console.sim.state.VesselReport`, from a live AIS feed) and
 dead-reckons each one along its course over ground at its speed over ground
 between reports. A vessel with no position report for ``stale_s`` (s of
-simulated time) is dropped.
+simulated time) leaves the scene; what its static messages said (name, type,
+length: sent every few minutes only) is kept for when it comes back.
 
 Source levels come from the source-level model interface
 (:func:`~mute_console.acoustics.source_levels.get_model`, JOMOPANS-ECHO by
@@ -159,7 +160,7 @@ class TrafficAgent:
     def vessels(self, t_s: float) -> tuple[TrafficVessel, ...]:
         """Every vessel with a position at most ``stale_s`` old, dead-reckoned to ``t_s`` (s)."""
         for mmsi in [m for m, k in self._tracks.items() if k.t_s is not None and t_s - k.t_s > self.stale_s]:
-            del self._tracks[mmsi]
+            self._tracks[mmsi] = replace(self._tracks[mmsi], t_s=None)  # static data kept
         out: list[TrafficVessel] = []
         for k in self._tracks.values():
             if k.t_s is None:

@@ -47,6 +47,10 @@ def test_agent_dead_reckons_merges_static_data_and_drops_stale_vessels() -> None
     assert math.isnan(slow.source_level_db)
     assert [x.mmsi for x in agent.vessels(100.0 + STALE_S + 1.0)] == [8]
     assert agent.vessels(150.0 + STALE_S + 1.0) == ()
+    later = 150.0 + STALE_S + 10.0  # back after a gap: its static data is still known
+    agent.apply(VesselReport(7, 1, lat=48.6, lon=-123.2, sog_kn=10.0, cog_deg=90.0), now_s=later)
+    (back,) = agent.vessels(later)
+    assert (back.name, back.je_class, back.length_m) == ("TANKER", "tanker", 183.0)
 
 
 def test_meter_sums_vessels_at_each_whale() -> None:

@@ -94,3 +94,25 @@ def _clean(obj: Any) -> Any:
 def print_json(obj: Any) -> None:
     text = json.dumps(obj, default=_default)
     sys.stdout.write(json.dumps(_clean(json.loads(text)), indent=2) + "\n")
+
+
+def add_ais_flags(parser: argparse.ArgumentParser, prefix: str = "") -> None:
+    """``--ais-udp PORT``, ``--ais-host``, ``--own-mmsi N``, ``--traffic-in-objective`` (a live AIS feed).
+
+    ``prefix`` starts each help text (``"live: "`` where the flags only apply to a live run).
+    """
+    from mute_console.cli._args import int_in
+
+    parser.add_argument(
+        "--ais-udp", type=int_in(1, 65535), default=None, metavar="PORT",
+        help=f"{prefix}listen for AIS (NMEA !AIVDM/!AIVDO) on this UDP port; own ship drives the twin",
+    )  # fmt: skip
+    parser.add_argument("--ais-host", default="127.0.0.1", help="AIS: address to listen on (127.0.0.1)")
+    parser.add_argument(
+        "--own-mmsi", type=int_in(1, 999_999_999), default=None, metavar="N",
+        help="MMSI of the own ship in the AIS feed (default: !AIVDO sentences only)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--traffic-in-objective", action="store_true",
+        help=f"{prefix}count other vessels' noise in the whales' SEL and J_s (default: reported apart)",
+    )  # fmt: skip

@@ -19,6 +19,7 @@ from typing import Any
 
 from mute_console.cli._args import int_in, positive
 from mute_console.cli._output import (
+    add_ais_flags,
     add_json_flag,
     add_tl_flags,
     existing_file,
@@ -55,19 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="live: simulated s per wall s (default 60)",
     )  # fmt: skip
     parser.add_argument("--no-plan-cache", action="store_true", help="always plan, never reuse a stored plan")
-    parser.add_argument(
-        "--ais-udp", type=int_in(1, 65535), default=None, metavar="PORT",
-        help="live: listen for AIS (NMEA !AIVDM/!AIVDO) on this UDP port; own ship drives the twin",
-    )  # fmt: skip
-    parser.add_argument("--ais-host", default="127.0.0.1", help="AIS: address to listen on (127.0.0.1)")
-    parser.add_argument(
-        "--own-mmsi", type=int_in(1, 999_999_999), default=None, metavar="N",
-        help="MMSI of the own ship in the AIS feed (default: !AIVDO sentences only)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--traffic-in-objective", action="store_true",
-        help="live: count other vessels' noise in the whales' SEL and J_s (default: shown apart)",
-    )  # fmt: skip
+    add_ais_flags(parser, "live: ")
     parser.add_argument(
         "--ensemble", type=int_in(0, 200), default=20, metavar="N",
         help="evaluate each plan over N whale draws: the SEL chart's uncertainty bands (0: off; default 20)",

@@ -22,8 +22,14 @@ import time
 from pathlib import Path
 from typing import Any
 
-from mute_console.cli._args import float_in, int_in, positive
-from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
+from mute_console.cli._args import float_in, positive
+from mute_console.cli._output import (
+    add_ais_flags,
+    add_json_flag,
+    add_tl_flags,
+    print_json,
+    tl_field_from_args,
+)
 from mute_console.outputs import check_output_file
 from mute_console.whales.ids import by_whale_id
 
@@ -60,19 +66,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="also replan every this many simulated s",
     )  # fmt: skip
     parser.add_argument("--log", default=None, metavar="STEPS.csv", help="write the step log as CSV")
-    parser.add_argument(
-        "--ais-udp", type=int_in(1, 65535), default=None, metavar="PORT",
-        help="listen for live AIS (NMEA !AIVDM/!AIVDO) on this UDP port: own ship drives the twin",
-    )  # fmt: skip
-    parser.add_argument("--ais-host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
-    parser.add_argument(
-        "--own-mmsi", type=int_in(1, 999_999_999), default=None, metavar="N",
-        help="MMSI of the own ship in the AIS feed (default: !AIVDO sentences only)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--traffic-in-objective", action="store_true",
-        help="count other vessels' noise in the whales' SEL and J_s (default: reported apart)",
-    )  # fmt: skip
+    add_ais_flags(parser)
     parser.add_argument("--no-progress", action="store_true", help="no optimiser progress bar on stderr")
     add_tl_flags(parser)
     add_json_flag(parser)

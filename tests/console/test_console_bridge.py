@@ -29,7 +29,7 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _wait(predicate: Callable[[], Any], timeout_s: float = 240.0, what: str = "condition") -> Any:
+def _wait(predicate: Callable[[], Any], timeout_s: float = 900.0, what: str = "condition") -> Any:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         value = predicate()

@@ -222,7 +222,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
 
     def show_tradeoff(j: TradeoffJob) -> None:
         t_status.content = tradeoff_markdown(j)
-        t_compute.disabled = j.running
+        t_compute.disabled = j.status.state == "running"  # (the thread is still alive when it reports done)
         if j.status.state != "done" or j.result is None:
             return
         ok = sorted(j.result.feasible(), key=lambda p: p.eta_h)

@@ -57,7 +57,8 @@ def traffic_markdown(traffic: TrafficState | None) -> str:
     if traffic is None:
         return ""
     counted = "counted in J_s" if traffic.in_objective else "not counted in J_s"
-    lines = [f"**Traffic (AIS)**: {len(traffic.vessels)} vessels, {counted}", "",
+    n = len(traffic.vessels)
+    lines = [f"**Traffic (AIS)**: {n} vessel{'' if n == 1 else 's'}, {counted}", "",
              "| vessel | class | kn | SL dB re 1 µPa m |", "|---|---|---:|---:|"]  # fmt: skip
     for v in sorted(traffic.vessels, key=lambda v: v.mmsi):
         name = f"{v.name} ({v.mmsi})" if v.name else str(v.mmsi)

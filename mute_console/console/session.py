@@ -308,7 +308,9 @@ class ConsoleSession:
 
     # ------------------------------------------------------------ ensemble
     def _start_ensemble(self, plan: Plan) -> None:
-        """Evaluate ``plan`` over :attr:`ensemble_draws` whale draws in a thread; the views follow."""
+        """Evaluate ``plan`` over :attr:`ensemble_draws` whale draws in a thread; the views follow.
+
+        Plans the live twin replanned mid-voyage are not evaluated (their past is history)."""
         from mute_console.planning.ensemble import evaluate_ensemble
         from mute_console.planning.plan import PlanCancelled
 
@@ -317,10 +319,16 @@ class ConsoleSession:
         def stale() -> bool:
             return self._closing.is_set() or self.state.plan is not plan
 
+        if "replanned_at_s" in plan.timings_s:
+            return  # a live replan: the voyage so far was sailed past the real whales, no draws of it
+
         def work() -> None:
             try:
                 result = evaluate_ensemble(plan, n, env=self.env, field=self.field, cancelled=stale)
             except PlanCancelled:
+                return
+            except MuteError as exc:  # e.g. voyages with different sample times: no bands
+                log.info("no ensemble for this plan: %s", exc)
                 return
             except Exception:  # the plan stays on screen without its bands
                 log.exception("ensemble of %d whale draws failed", n)

@@ -23,10 +23,10 @@ from mute_console.planning.baseline import baseline_voyage
 from mute_console.planning.exposure import Exposure, VoyageSamples, sample_voyage, voyage_exposure
 from mute_console.planning.route import RoutePlan, route_for_scenario
 from mute_console.planning.speed import (
-    GASpeedOptimiser,
+    GAProgress,
+    MMIteration,
     SpeedProblem,
     SpeedResult,
-    ga_settings_for_scenario,
     optimise_scenario_speeds,
     speed_problem_for_scenario,
 )
@@ -202,7 +202,7 @@ def plan_scenario(
     ``progress`` shows the GA's progress bar on stderr. ``on_progress(fraction, message)`` is
     told each stage (baseline and whales 0 %, route 5 %, speed tables 25 %, speed optimiser
     45-95 %, the GA every generation against its generation and time budgets, exposures 95 %,
-    done 100 %); ``cancelled()`` is checked between stages and GA generations and raises
+    done 100 %); ``cancelled()`` is checked between stages, GA generations and DP legs, and raises
     :class:`PlanCancelled` when true (the console's Cancel button).
 
     ``reuse`` (a what-if): a previous plan. When ``scenario`` differs from its scenario only in
@@ -280,22 +280,19 @@ def plan_scenario(
     initial = reuse.speed.speeds_kn if what_if and reuse is not None else None
 
     method = optimizer or scenario.optimizer.speed_optimizer
+
+    def speed_progress(p: GAProgress | MMIteration) -> None:
+        if isinstance(p, GAProgress):
+            report(0.45 + 0.5 * p.progress, f"GA generation {p.generation}: J_s {p.best_j_s_db:.2f} dB")
+        else:
+            report(0.45, f"DP pass {p.iteration}: J_s {p.j_s_db:.2f} dB")
+
+    report(0.45, f"optimising speeds ({method.upper()})")
     t = time.perf_counter()
-    if method == "ga" and (on_progress is not None or cancelled is not None):
-        settings = ga_settings_for_scenario(scenario)
-        ga = GASpeedOptimiser(problem, settings, initial)
-        while not ga.done:  # ask/tell, one generation at a time
-            step = ga.step()
-            check()
-            share = max(step.generation / settings.max_generations, step.elapsed_s / settings.time_budget_s)
-            report(
-                0.45 + 0.5 * min(share, 1.0),
-                f"GA generation {step.generation}: J_s {step.best_j_s_db:.2f} dB",
-            )
-        speed = ga.result()
-    else:
-        report(0.45, f"optimising speeds ({method.upper()})")
-        speed = optimise_scenario_speeds(scenario, problem, method, progress_bar=progress, initial=initial)
+    speed = optimise_scenario_speeds(
+        scenario, problem, method, progress_bar=progress, initial=initial,
+        on_progress=speed_progress if on_progress is not None else None, cancelled=cancelled,
+    )  # fmt: skip
     timings["speed_optimise_s"] = time.perf_counter() - t
     speed.info["tables_reused"] = problem.tables_reused
     speed.info["route_kept"] = what_if

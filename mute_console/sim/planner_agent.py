@@ -43,10 +43,10 @@ from mute_console.errors import MuteError
 from mute_console.planning.exposure import sample_times_s, sample_voyage
 from mute_console.planning.plan import SUBSTEPS, Plan, scenario_exposure
 from mute_console.planning.speed.dp import optimise_dp
-from mute_console.planning.speed.ga import GASpeedOptimiser
+from mute_console.planning.speed.ga import optimise_ga
 from mute_console.planning.speed.planner import ga_settings_for_scenario
 from mute_console.planning.speed.problem import DEFAULT_GRID_STEP_M, SpeedProblem, required_mean_speed_kn
-from mute_console.planning.speed.result import SpeedResult
+from mute_console.planning.speed.result import GAProgress, SpeedResult
 from mute_console.planning.speed.whales import InterpolatedWhales
 from mute_console.scenario import Scenario
 from mute_console.sim.state import Constraints, ReplanStatus, TwinState
@@ -259,16 +259,16 @@ class PlannerAgent:
     def _optimise(self, problem: SpeedProblem, reason: str) -> SpeedResult:
         if self.optimizer == "dp":
             return optimise_dp(problem)
-        ga = GASpeedOptimiser(problem, ga_settings_for_scenario(self.scenario))
-        s = ga.settings
-        while not ga.done:
-            p = ga.step()
-            done = max(p.generation / s.max_generations, p.elapsed_s / s.time_budget_s)
+
+        def progress(p: GAProgress) -> None:
             self._status(
-                "running", 0.2 + 0.75 * min(done, 1.0),
-                f"GA generation {p.generation}, J_s {p.best_j_s_db:.3f} dB", reason,
-            )  # fmt: skip
-        return ga.result()
+                "running",
+                0.2 + 0.75 * p.progress,
+                f"GA generation {p.generation}, J_s {p.best_j_s_db:.3f} dB",
+                reason,
+            )
+
+        return optimise_ga(problem, ga_settings_for_scenario(self.scenario), on_progress=progress)
 
     def _assemble(
         self,

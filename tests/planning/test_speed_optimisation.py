@@ -298,6 +298,45 @@ def test_external_ask_tell_equals_internal_steps(problem: SpeedProblem) -> None:
         outside.ask()
 
 
+def test_pymoo_ask_tell_loop_equals_the_optimiser(problem: SpeedProblem) -> None:
+    from mute_console.planning.speed.ga import GACallback, GATermination, PymooSpeedProblem, SpeedGA
+
+    settings = GASettings(population=24, max_generations=5, seed=4)
+    pymoo_problem = PymooSpeedProblem(problem)
+    algorithm = SpeedGA(settings)
+    callback = GACallback()
+    algorithm.setup(pymoo_problem, termination=GATermination.from_settings(settings), callback=callback)
+    while algorithm.has_next():
+        pop = algorithm.ask()
+        algorithm.evaluator.eval(pymoo_problem, pop)
+        algorithm.tell(infills=pop)
+    driven = GASpeedOptimiser(problem, settings).run()
+    assert [h.best_j_s_db for h in callback.history] == list(driven.j_s_history_db)
+    np.testing.assert_array_equal(algorithm.X[0], driven.speeds_kn)
+    assert algorithm.result().F[0] == driven.history[-1].best_j_s_db
+    assert algorithm.termination.reason == "max_generations"
+
+
+def test_cancel_stops_ga_and_dp_with_the_best_so_far(problem: SpeedProblem) -> None:
+    seen: list[object] = []
+    ga = optimise_ga(
+        problem, population=30, max_generations=50, ftol_db=0.0, on_progress=seen.append,
+        cancelled=lambda: len(seen) >= 3,
+    )  # fmt: skip
+    assert ga.info["termination"] == "cancelled" and ga.info["generations"] == 4
+    assert seen[-1].done and seen[-1].reason == "cancelled" and problem.is_feasible(ga.speeds_kn)[0]
+    passes: list[object] = []
+    asked = [0]
+
+    def cancelled() -> bool:
+        asked[0] += 1
+        return asked[0] > problem.n_legs + 3  # a few legs into the second pass
+
+    dp = optimise_dp(problem, speed_step_kn=0.2, on_progress=passes.append, cancelled=cancelled)
+    assert dp.info["termination"] == "cancelled" and len(passes) == 1
+    assert dp.j_s_db == pytest.approx(passes[0].j_s_db) and "polish_s" not in dp.timings_s
+
+
 def test_mutation_adapts_to_population_diversity(problem: SpeedProblem) -> None:
     opt = GASpeedOptimiser(problem, GASettings(population=40, max_generations=15, seed=3))
     etas = []

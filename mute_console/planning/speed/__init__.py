@@ -3,11 +3,13 @@
 * :class:`SpeedProblem` (:mod:`.problem`): the problem, separate from the
   algorithms; precomputed exposure tables, vectorised J_s for a population,
   the TDT constraint and its projection repair, the resulting Voyage.
-* :class:`GASpeedOptimiser` / :func:`optimise_ga` (:mod:`.ga`): pymoo GA,
-  ask/tell stepping, adaptive SBX/PM, projection repair.
+* :class:`GASpeedOptimiser` / :func:`optimise_ga` (:mod:`.ga`): pymoo GA
+  (problem, algorithm, termination and callback in their own modules), driven
+  by pymoo's ask/tell loop; adaptive SBX/PM, projection repair.
 * :func:`optimise_dp` (:mod:`.dp`): exact DP over (leg, distance) for one
   whale, majorise-minimise DP passes for several, then a continuous polish
-  (:mod:`.local`); the reference optimiser.
+  (:mod:`.local`); the reference optimiser. Both take ``on_progress`` and
+  ``cancelled`` callables.
 * :func:`replan` / :func:`run_receding_horizon` (:mod:`.receding`): closed
   loop re-optimisation of the remaining voyage.
 * :class:`SpeedResult` (:mod:`.result`): speeds, voyage, J_s, SEL, TDT,

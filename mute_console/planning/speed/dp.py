@@ -41,12 +41,18 @@ unchanged. The dimensions that no limit needs are dropped (no order limit: no
 count; no hold and no count: no mode). The lattice step defaults to
 ``DPSettings.constrained_speed_step_kn`` (0.25 kn) and the continuous polish,
 which would break the orders, is skipped.
+
+Progress and cancel: ``on_progress(iteration)`` is told each majorise-minimise
+pass (:class:`MMIteration`); ``cancelled()`` is asked before every leg of every
+backward pass, and when true the run stops within one leg's work and returns
+the best speeds found so far (``info["termination"] == "cancelled"``, no polish).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
@@ -59,6 +65,18 @@ from mute_console.planning.speed.local import polish_speeds
 from mute_console.planning.speed.problem import SpeedProblem
 from mute_console.planning.speed.result import MMIteration, SpeedResult, make_result
 from mute_console.voyage import KN_M_S
+
+CancelFn = Callable[[], bool]
+ProgressFn = Callable[[MMIteration], None]
+
+
+class DPCancelled(Exception):
+    """Raised inside a DP pass when its ``cancelled()`` turns true."""
+
+
+def _check(cancelled: CancelFn | None) -> None:
+    if cancelled is not None and cancelled():
+        raise DPCancelled
 
 
 @dataclass(frozen=True)
@@ -225,9 +243,12 @@ def _leg_step(
 
 
 def dp_pass(
-    problem: SpeedProblem, weights: NDArray[np.float64], lat: Lattice
+    problem: SpeedProblem, weights: NDArray[np.float64], lat: Lattice, cancelled: CancelFn | None = None
 ) -> tuple[NDArray[np.float64], float]:
-    """Speeds (kn) minimising ``sum_w weights_w E_w`` exactly on the lattice, and that minimum (uPa^2 s)."""
+    """Speeds (kn) minimising ``sum_w weights_w E_w`` exactly on the lattice, and that minimum (uPa^2 s).
+
+    ``cancelled()`` is asked before each leg; true raises :class:`DPCancelled`.
+    """
     n = problem.n_legs
     table = problem.power_table(np.asarray(weights, dtype=float))  # (m, window)
     lo_n, hi_n = _reachable(lat, n, n)
@@ -237,6 +258,7 @@ def dp_pass(
     v_lo = lat.n_cells
     policy: list[NDArray[np.intp]] = [np.empty(0, dtype=np.intp)] * n
     for i in range(n - 1, -1, -1):
+        _check(cancelled)
         lo, hi = _reachable(lat, n, i)
         fine, o, fr, factor = _leg_lattice(problem, lat, table, i, lo, hi)
         best = np.empty(hi - lo + 1, dtype=np.intp)
@@ -431,7 +453,11 @@ def _leg_cost_matrix(
 
 
 def constrained_dp_pass(
-    problem: SpeedProblem, weights: NDArray[np.float64], lat: Lattice, orders: OrderLattice | None = None
+    problem: SpeedProblem,
+    weights: NDArray[np.float64],
+    lat: Lattice,
+    orders: OrderLattice | None = None,
+    cancelled: CancelFn | None = None,
 ) -> tuple[NDArray[np.float64], float]:
     """As :func:`dp_pass` under ``problem.constraints``: the exact lattice optimum meeting every limit.
 
@@ -450,6 +476,7 @@ def constrained_dp_pass(
     policies: list[NDArray[np.int8]] = [np.empty((0, 0, 0, 0), dtype=np.int8)] * n
     first_cost = None
     for i in range(n - 1, -1, -1):
+        _check(cancelled)
         lo, hi = _reachable(lat, n, i)
         fine, o, fr, factor = _leg_lattice(problem, lat, table, i, lo, hi)
         cost = _leg_cost_matrix(fine, o, fr, factor, hi - lo + 1)
@@ -505,6 +532,8 @@ def _mm(
     start: str,
     t0: float,
     initial: NDArray[np.float64] | None = None,
+    on_progress: ProgressFn | None = None,
+    cancelled: CancelFn | None = None,
 ) -> tuple[NDArray[np.float64], list[MMIteration], str]:
     x_prev = problem.constant_speeds() if initial is None else problem.repair(initial)[0]
     e_prev = problem.energy(x_prev)[0]
@@ -515,14 +544,20 @@ def _mm(
     constrained = problem.constraints is not None and problem.constraints.active
     orders = make_order_lattice(problem, lat) if constrained else None
     for it in range(1, settings.max_iterations + 1):
-        if orders is not None:
-            x, _ = constrained_dp_pass(problem, w / w.sum(), lat, orders)
-        else:
-            x, _ = dp_pass(problem, w / w.sum(), lat)
+        try:
+            if orders is not None:
+                x, _ = constrained_dp_pass(problem, w / w.sum(), lat, orders, cancelled)
+            else:
+                x, _ = dp_pass(problem, w / w.sum(), lat, cancelled)
+        except DPCancelled:
+            reason = "cancelled"
+            break
         e = problem.energy(x)[0]
         j = float(np.mean(10.0 * np.log10(e / 3600.0)))
         changed = int(np.sum(np.abs(x - x_prev) > 1e-9))
         history.append(MMIteration(it, j, float(np.sum(e / e_prev)), changed, time.perf_counter() - t0))
+        if on_progress is not None:
+            on_progress(history[-1])
         if j < best_j:
             best_x, best_j = x, j
         if problem.n_whales == 1:
@@ -540,12 +575,16 @@ def optimise_dp(
     problem: SpeedProblem,
     settings: DPSettings | None = None,
     initial: NDArray[np.float64] | None = None,
+    *,
+    on_progress: ProgressFn | None = None,
+    cancelled: CancelFn | None = None,
     **overrides: Any,
 ) -> SpeedResult:
     """DP (one whale: exact; several: majorise-minimise over DP passes) on ``problem``, then the polish.
 
     ``initial`` (kn, (n_legs,)): start the majorise-minimise at these speeds (repaired), e.g. a
     previous plan's when only the ETA or the speed bounds changed; it replaces ``settings.init``.
+    ``on_progress`` / ``cancelled``: see the module docstring.
     """
     s = replace(settings or DPSettings(), **overrides)
     t0 = time.perf_counter()
@@ -558,15 +597,21 @@ def optimise_dp(
     else:
         starts = ("constant", "uniform") if s.init == "best" else (s.init,)
     x0 = None if initial is None else np.asarray(initial, dtype=float)
-    runs = [_mm(problem, lat, s, start, t0, x0) for start in starts]
-    best = int(np.argmin([min(h.j_s_db for h in run[1][1:]) for run in runs]))
+    runs: list[tuple[NDArray[np.float64], list[MMIteration], str]] = []
+    for start in starts:
+        runs.append(_mm(problem, lat, s, start, t0, x0, on_progress, cancelled))
+        if runs[-1][2] == "cancelled":
+            break
+    starts = starts[: len(runs)]
+    stopped = runs[-1][2] == "cancelled"
+    best = int(np.argmin([min((h.j_s_db for h in run[1][1:]), default=run[1][0].j_s_db) for run in runs]))
     x, history, reason = runs[best]
     t_dp = time.perf_counter() - t0
     j_lattice = float(problem.objective(x)[0])
     info: dict[str, Any] = {
         "iterations": len(history) - 1,
-        "termination": reason,
-        "converged": reason in ("exact", "converged"),
+        "termination": "cancelled" if stopped else reason,
+        "converged": reason in ("exact", "converged") and not stopped,
         "start": starts[best],
         "passes": sum(len(run[1]) - 1 for run in runs),
         "cell_m": lat.cell_m,
@@ -583,7 +628,7 @@ def optimise_dp(
         info["constraints"] = problem.constraints.describe() if problem.constraints else ""
         info["max_step_lattice_kn"] = orders.max_step * lat.speed_step_kn
         info["hold_legs"] = orders.hold
-    if s.polish and not constrained:
+    if s.polish and not constrained and not stopped:
         t1 = time.perf_counter()
         x, nit = polish_speeds(problem, x)
         timings["polish_s"] = time.perf_counter() - t1

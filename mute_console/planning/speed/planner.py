@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -13,7 +14,7 @@ from mute_console.planning.exposure import sample_times_s
 from mute_console.planning.speed.dp import DPSettings, optimise_dp
 from mute_console.planning.speed.ga import GASettings, optimise_ga
 from mute_console.planning.speed.problem import DEFAULT_GRID_STEP_M, SpeedProblem
-from mute_console.planning.speed.result import SpeedResult
+from mute_console.planning.speed.result import GAProgress, MMIteration, SpeedResult
 from mute_console.planning.speed.whales import WhaleSource
 from mute_console.scenario import Scenario
 from mute_console.whales.motion import WhaleTracks
@@ -22,19 +23,30 @@ if TYPE_CHECKING:
     from mute_console.data.environment import Environment
 
 
+SpeedProgressFn = Callable[[GAProgress | MMIteration], None]
+"""Told each GA generation (:class:`GAProgress`) or DP pass (:class:`MMIteration`)."""
+
+
 def optimise_speeds(
     problem: SpeedProblem,
     method: Literal["dp", "ga"] = "dp",
     ga: GASettings | None = None,
     dp: DPSettings | None = None,
     initial: ArrayLike | None = None,
+    *,
+    on_progress: SpeedProgressFn | None = None,
+    cancelled: Callable[[], bool] | None = None,
 ) -> SpeedResult:
-    """Run the selected optimiser (``ga`` or ``dp``) on ``problem``; ``initial`` (kn) warm-starts it."""
+    """Run the selected optimiser (``ga`` or ``dp``) on ``problem``; ``initial`` (kn) warm-starts it.
+
+    ``on_progress`` is told each generation or pass; ``cancelled()`` true stops the optimiser,
+    which returns the best speeds so far (``info["termination"] == "cancelled"``).
+    """
     x0 = None if initial is None else np.asarray(initial, dtype=float)
     if method == "dp":
-        return optimise_dp(problem, dp, x0)
+        return optimise_dp(problem, dp, x0, on_progress=on_progress, cancelled=cancelled)
     if method == "ga":
-        return optimise_ga(problem, ga, x0)
+        return optimise_ga(problem, ga, x0, on_progress=on_progress, cancelled=cancelled)
     raise MuteError(f"unknown speed optimiser {method!r}; choose 'ga' or 'dp'")
 
 
@@ -94,8 +106,13 @@ def optimise_scenario_speeds(
     method: Literal["dp", "ga"] | None = None,
     progress_bar: bool = False,
     initial: ArrayLike | None = None,
+    *,
+    on_progress: SpeedProgressFn | None = None,
+    cancelled: Callable[[], bool] | None = None,
 ) -> SpeedResult:
     """Optimise ``problem`` with ``scenario.optimizer`` (its ``speed_optimizer`` unless ``method``)."""
     chosen = method or scenario.optimizer.speed_optimizer
     settings = ga_settings_for_scenario(scenario, progress_bar=progress_bar)
-    return optimise_speeds(problem, chosen, settings, initial=initial)
+    return optimise_speeds(
+        problem, chosen, settings, initial=initial, on_progress=on_progress, cancelled=cancelled
+    )

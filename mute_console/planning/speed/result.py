@@ -30,6 +30,8 @@ class GAProgress:
     """PM distribution index for the next generation (-), adapted to the population's diversity."""
     done: bool = False
     reason: str = ""
+    progress: float = 0.0
+    """Share of the generation or time budget used (0-1); 1 once done."""
 
 
 @dataclass(frozen=True)

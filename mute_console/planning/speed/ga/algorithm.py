@@ -1,0 +1,259 @@
+"""The GA for the speed problem as a pymoo ``Algorithm`` on arrays, stepped by ask/tell.
+
+:class:`SpeedGA` is pymoo's single-objective GA (the MUTE-DSS paper's
+optimiser) with its population kept as arrays (:class:`.ArrayPopulation`):
+``X`` (pop, n_legs) speeds (kn), ``F`` J_s (dB) and ``CV`` constraint
+violation (m), without one pymoo ``Individual`` per candidate. The variation
+operators are pymoo's own functions
+(:func:`pymoo.operators.crossover.sbx.cross_sbx`,
+:func:`pymoo.operators.mutation.pm.mut_pm`) applied to the whole mating pool at
+once. It runs under pymoo's loop::
+
+    algorithm.setup(problem, termination=GATermination(...), callback=GACallback(...))
+    while algorithm.has_next():
+        pop = algorithm.ask()
+        algorithm.evaluator.eval(problem, pop)
+        algorithm.tell(infills=pop)
+
+with ``problem`` a :class:`.PymooSpeedProblem`;
+:class:`~.optimiser.GASpeedOptimiser` wires it up.
+
+Operators: binary tournament (feasibility first, then J_s), simulated binary
+crossover (SBX) and polynomial mutation (PM), elitist (mu + lambda) survival
+(sorted by constraint violation, then J_s, as pymoo's ``FitnessSurvival``),
+exact-duplicate elimination (bit-identical speed vectors), and a repair
+operator that projects every candidate onto the feasible set (bounds and
+TDT = route length exactly; :func:`~mute_console.planning.speed.problem.project_speeds`).
+The repaired speeds replace the candidate's genes (Lamarckian repair).
+
+Constraint handling: repair by Euclidean projection, not the MUTE-DSS
+paper's niching penalty. The feasible set is a hyperplane slab of zero
+volume (|TDT - l| <= 100 m out of ~290 km for C1), so random or recombined vectors
+are almost never feasible; a penalty or feasibility-first rule spends
+generations pulling the population back onto the slab and the optimum then
+depends on a penalty weight. Projection puts every individual on the slab at
+the smallest possible change (it moves every unclipped leg by the same
+speed offset), keeps the bounds, and lets selection compare objectives only.
+The constraint violation ``max(0, |TDT - l| - tol)`` is still computed for
+every candidate, so results report feasibility.
+
+Adaptive mutation: after every generation the PM distribution index is set
+from the population's diversity, ``eta_m = clip(s * (v_max - v_min) / sigma - 1,
+eta_bounds)`` with ``sigma`` the mean over legs of the per-leg standard
+deviation of the speeds (kn) and ``s = diversity_scale``. A PM step is about
+``(v_max - v_min) / (eta_m + 1)``, so mutations stay as large as the spread of
+the population: coarse while it is diverse, fine once it has converged,
+without a schedule to tune per scenario. Crossover is SBX with a fixed
+distribution index ``crossover_eta = 5`` and per-leg probability 0.5; its
+offspring spread is proportional to the parents' distance, so it contracts
+with the population by itself.
+
+Initial population: uniform random speeds per leg, repaired, plus (by
+default) the constant-speed profile as one individual, so with elitism the
+result is never worse than sailing at constant speed. ``initial`` (speeds, kn)
+replaces the first individuals, e.g. a DP solution as a warm start (an option;
+the default GA starts without one).
+
+Time: ``elapsed_s`` (s) counts each generation from its ``ask`` to its
+``tell`` (candidates, evaluation, survival); pauses between generations do
+not count. Results are deterministic for a seed unless the time budget stops
+the run.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.population import Population
+from pymoo.operators.crossover.sbx import cross_sbx
+from pymoo.operators.mutation.pm import mut_pm
+
+from mute_console.planning.speed.ga.problem import ArrayPopulation, BatchEvaluator, PymooSpeedProblem
+from mute_console.planning.speed.ga.settings import GASettings
+from mute_console.planning.speed.result import GAProgress
+
+
+def binary_tournament(
+    F: NDArray[np.float64], CV: NDArray[np.float64], n_select: int, rng: np.random.Generator
+) -> NDArray[np.intp]:
+    """Indices of ``n_select`` tournament winners: each of two individuals drawn from concatenated random
+    permutations of the population; smaller constraint violation, then smaller J_s, ties at random."""
+    n = F.size
+    need = 2 * n_select
+    draws = np.concatenate([rng.permutation(n) for _ in range(-(-need // n))])[:need].reshape(n_select, 2)
+    a, b = draws[:, 0], draws[:, 1]
+    a_wins = (CV[a] < CV[b]) | ((CV[a] == CV[b]) & (F[a] < F[b]))
+    tie = (CV[a] == CV[b]) & (F[a] == F[b])
+    coin = rng.random(n_select) < 0.5
+    return np.where(tie, np.where(coin, a, b), np.where(a_wins, a, b))
+
+
+def unique_rows(X: NDArray[np.float64], other: NDArray[np.float64] | None = None) -> NDArray[np.bool_]:
+    """True for the rows of ``X`` that equal no earlier row and no row of ``other``, bit for bit."""
+    n = X.shape[0]
+    allx = X if other is None else np.vstack([other, X])
+    view = np.ascontiguousarray(allx).view(np.dtype((np.void, allx.dtype.itemsize * allx.shape[1]))).ravel()
+    _, first = np.unique(view, return_index=True)
+    keep = np.zeros(allx.shape[0], dtype=bool)
+    keep[first] = True
+    return keep[allx.shape[0] - n :]
+
+
+class SpeedGA(Algorithm):
+    """The speed GA as a pymoo ``Algorithm`` (see the module docstring), for a :class:`PymooSpeedProblem`.
+
+    ``initial`` (kn, (k, n_legs)): individuals that replace the first ``k`` random ones (repaired).
+    """
+
+    def __init__(
+        self, settings: GASettings | None = None, initial: ArrayLike | None = None, **kwargs: Any
+    ) -> None:
+        s = settings or GASettings()
+        kwargs.setdefault("evaluator", BatchEvaluator())
+        super().__init__(seed=s.seed, **kwargs)
+        self.settings = s
+        self.initial = None if initial is None else np.atleast_2d(np.asarray(initial, dtype=float))
+        self.X: NDArray[np.float64] | None = None
+        """The population's speeds (kn), (pop, n_legs), best first; None before the first tell."""
+        self.F = np.empty(0)
+        """J_s of the population (dB re 1 uPa^2 h), (pop,)."""
+        self.G = np.empty(0)
+        """Constraint |TDT - l| - tol of the population (m), (pop,); feasible when <= 0."""
+        self.CV = np.empty(0)
+        """Constraint violation max(0, G) (m), (pop,)."""
+        self.eta_c = float(s.crossover_eta)
+        self.eta_m = float(s.mutation_eta)
+        self.success_rate = 1.0
+        """Share of the last generation's offspring that survived (-)."""
+        self.elapsed_s = 0.0
+        """Optimiser time (s): each generation from its ask to its tell."""
+        self._asked_at: float | None = None
+
+    def _setup(self, problem: Any, **kwargs: Any) -> None:
+        if not isinstance(problem, PymooSpeedProblem):
+            raise TypeError("SpeedGA needs a PymooSpeedProblem")
+        p = self.speed_problem = problem.speed_problem
+        self.xl = np.full(p.n_legs, p.speed_min_kn)
+        self.xu = np.full(p.n_legs, p.speed_max_kn)
+        s = self.settings
+        self.prob_var_m = s.mutation_prob_var if s.mutation_prob_var is not None else 1.0 / p.n_legs
+
+    # ------------------------------------------------------------------ ask
+
+    def _initialize_infill(self) -> ArrayPopulation:
+        self._asked_at = time.perf_counter()
+        s, p = self.settings, self.speed_problem
+        rng = self.random_state
+        assert rng is not None
+        X = rng.uniform(self.xl, self.xu, size=(s.population, p.n_legs))
+        if s.seed_constant_speed:
+            X[0] = p.mean_speed_kn
+        if self.initial is not None:
+            k = min(self.initial.shape[0], s.population)
+            X[:k] = self.initial[:k]
+        X = p.repair(X)
+        return ArrayPopulation(X[unique_rows(X)])
+
+    def _infill(self) -> ArrayPopulation | None:
+        self._asked_at = time.perf_counter()
+        off = self._offspring()
+        if off.shape[0] == 0:
+            self.termination.stop("no_offspring")
+            return None
+        return ArrayPopulation(off)
+
+    def _offspring(self) -> NDArray[np.float64]:
+        """SBX + PM offspring of tournament winners, repaired, without duplicates (pop, n_legs) (kn)."""
+        assert self.X is not None and self.random_state is not None
+        s, p, rng = self.settings, self.speed_problem, self.random_state
+        n_off = s.population
+        out: list[NDArray[np.float64]] = []
+        have = 0
+        for _ in range(100):  # pymoo's mating loop: refill until enough unique offspring
+            n_mat = -(-(n_off - have) // 2)
+            winners = binary_tournament(self.F, self.CV, 2 * n_mat, rng).reshape(n_mat, 2)
+            parents = np.stack([self.X[winners[:, 0]], self.X[winners[:, 1]]])  # (2, n_mat, n_legs)
+            eta = np.full((n_mat, 1), self.eta_c)
+            prob_var = np.full((n_mat, 1), s.crossover_prob_var)
+            prob_bin = np.full((n_mat, 1), 0.5)
+            Q = cross_sbx(parents, self.xl, self.xu, eta, prob_var, prob_bin, random_state=rng)
+            Y = Q.reshape(-1, p.n_legs)
+            mutate = rng.random(Y.shape[0]) <= s.mutation_prob
+            if mutate.any():
+                k = int(mutate.sum())
+                Y[mutate] = mut_pm(
+                    Y[mutate], self.xl, self.xu, np.full(k, self.eta_m), np.full(k, self.prob_var_m),
+                    at_least_once=False, random_state=rng,
+                )  # fmt: skip
+            Y = p.repair(Y)
+            done = np.vstack([self.X, *out]) if out else self.X
+            Y = Y[unique_rows(Y, done)]
+            out.append(Y[: n_off - have])
+            have += out[-1].shape[0]
+            if have >= n_off:
+                break
+        return np.vstack(out) if out else np.empty((0, p.n_legs))
+
+    # ------------------------------------------------------------------ tell
+
+    def _initialize_advance(self, infills: ArrayPopulation | None = None, **kwargs: Any) -> None:
+        self._advance(infills)
+
+    def _advance(self, infills: ArrayPopulation | None = None, **kwargs: Any) -> None:
+        assert infills is not None and infills.F is not None
+        assert infills.G is not None
+        self.success_rate = self._survive(infills.X, infills.F[:, 0], infills.G[:, 0])
+        self._adapt()
+        self.pop = ArrayPopulation(self.X).set(F=self.F[:, None], G=self.G[:, None])  # type: ignore[assignment]
+        if self._asked_at is not None:
+            self.elapsed_s += time.perf_counter() - self._asked_at
+            self._asked_at = None
+
+    def _survive(self, X: NDArray[np.float64], F: NDArray[np.float64], G: NDArray[np.float64]) -> float:
+        """(mu + lambda) survival by constraint violation, then J_s; returns the share of offspring kept."""
+        CV = np.maximum(G, 0.0)
+        if self.X is None:
+            allX, allF, allG, allCV, n_old = X, F, G, CV, 0
+        else:
+            allX, allF = np.vstack([self.X, X]), np.r_[self.F, F]
+            allG, allCV = np.r_[self.G, G], np.r_[self.CV, CV]
+            n_old = self.X.shape[0]
+        order = np.lexsort((allF, allCV))[: self.settings.population]
+        self.X, self.F, self.G, self.CV = allX[order], allF[order], allG[order], allCV[order]
+        return float(np.sum(order >= n_old)) / max(X.shape[0], 1) if n_old else 1.0
+
+    def _adapt(self) -> None:
+        """Set the PM distribution index from the population's spread (see module docstring)."""
+        s = self.settings
+        if not s.adaptive or self.X is None:
+            return
+        sigma = float(np.mean(np.std(self.X, axis=0)))
+        span = self.speed_problem.speed_max_kn - self.speed_problem.speed_min_kn
+        eta = s.diversity_scale * span / max(sigma, 1e-12) - 1.0
+        self.eta_m = float(np.clip(eta, *s.eta_bounds))
+
+    def _set_optimum(self) -> None:
+        assert self.X is not None
+        self.opt = Population.new("X", self.X[:1], "F", self.F[:1, None], "G", self.G[:1, None])
+
+    # ------------------------------------------------------------------ report
+
+    def progress(self) -> GAProgress:
+        """The state after the last generation told (done and reason from the termination)."""
+        t = self.termination
+        return GAProgress(
+            generation=int(self.n_iter or 0),
+            best_j_s_db=float(self.F[0]),
+            elapsed_s=self.elapsed_s,
+            n_evaluations=int(self.evaluator.n_eval),
+            success_rate=float(self.success_rate),
+            crossover_eta=self.eta_c,
+            mutation_eta=self.eta_m,
+            done=bool(t.has_terminated()),
+            reason=str(getattr(t, "reason", "")),
+            progress=float(min(t.perc, 1.0)),
+        )

@@ -1,7 +1,7 @@
 """A listening station's view of AIS traffic: modelled received levels over time, and each passage.
 
 For every vessel of an AIS file (read by :func:`~mute_console.io.ais.read_ais_fleet`,
-cleaned with :func:`~mute_console.planning.ais.clean_track`), :func:`hindcast`
+cleaned with :func:`~mute_console.data.ais_cleaning.clean_track`), :func:`hindcast`
 
 1. samples the cleaned track every ``step_s`` (s), interpolating position and
    speed over ground linearly between fixes; a gap longer than ``max_gap_s``
@@ -46,9 +46,10 @@ from mute_console.acoustics.source_levels import M_PER_FT, Ship, get_model, je_c
 from mute_console.acoustics.source_levels.ais_classes import ais_type_needs
 from mute_console.acoustics.source_levels.jomopans_echo import REFERENCE_LENGTH_FT
 from mute_console.acoustics.tl_field import TransmissionLossField, no_field
+from mute_console.data.ais_cleaning import clean_track, find_gaps
+from mute_console.data.ais_fixes import AisFixes, AisFleet, VesselStatic
 from mute_console.data.geo import KNOT_M_S, lonlat_to_utm, segment_lengths_m
 from mute_console.errors import MuteError
-from mute_console.planning.ais import AisFixes, AisFleet, VesselStatic, clean_track, find_gaps
 
 if TYPE_CHECKING:
     from mute_console.data.environment import Environment

@@ -16,7 +16,7 @@ from mute_console.errors import MuteError
 from mute_console.scenario import Scenario, ScenarioError
 
 if TYPE_CHECKING:
-    from mute_console.planning.ais import AisReader
+    from mute_console.data.ais_fixes import AisReader
 
 
 def format_position(lat: float, lon: float) -> str:

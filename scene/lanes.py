@@ -8,7 +8,7 @@ import viser
 from numpy.typing import NDArray
 from shapely.geometry.base import BaseGeometry
 
-from mute_console.data.lanes import ShippingLanes
+from mute_console.data.lanes.model import ShippingLanes
 from scene.frame import SceneFrame
 
 LANE_Z_KM = 0.05

@@ -14,12 +14,12 @@ import mute_console.cli.main as cli_main
 from mute_console.acoustics.bands import power_sum_db
 from mute_console.acoustics.source_levels import Ship, get_model
 from mute_console.acoustics.tl_field import AnalyticField, field_by_name
+from mute_console.data.ais_cleaning import clean_track
 from mute_console.data.environment import Environment, load_environment
 from mute_console.errors import MuteError
 from mute_console.hindcast import DB_S_TO_DB_H, DEFAULT_LENGTH_M, Hindcast, Station, hindcast
 from mute_console.io.ais import read_ais_fleet
 from mute_console.paths import SCENARIOS_DIR
-from mute_console.planning.ais import clean_track
 
 CSV = SCENARIOS_DIR / "ais" / "sample_outbound.csv"
 NMEA = SCENARIOS_DIR / "ais" / "sample_outbound.nmea"

@@ -210,7 +210,7 @@ def test_a_broken_rule_is_named_with_file_and_line(
         ("ros/x.py", "import rclpy\nfrom mute_console.io.mcap_writer import McapRecorder\n"),
         ("cli/x.py", "from scene.app import ConsoleApp\nfrom mute_console.console import session\n"),
         ("console/x.py", "from mute_console.io.plan_cache import PlanCache\n"),
-        ("io/x.py", "from mute_console.planning.ais import AisFixes\nfrom mute_console.outputs import x\n"),
+        ("io/x.py", "from mute_console.data.ais_fixes import AisFixes\nfrom mute_console.outputs import x\n"),
         ("planning/x.py", "from mute_console.provenance import file_sha256\nimport io\n"),
         ("sim/x.py", "from mute_console import __version__\n"),
     ],

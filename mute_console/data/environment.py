@@ -26,7 +26,10 @@ from mute_console.data.bathymetry import (
 )
 from mute_console.data.coastline import Coastline, load_coastline
 from mute_console.data.geo import METRES_PER_NM, UTM10N_CRS, lonlat_to_utm
-from mute_console.data.lanes import DEFAULT_LANES, Centreline, LaneSettings, ShippingLanes, load_lanes
+from mute_console.data.lanes.build import load_lanes
+from mute_console.data.lanes.centreline import Centreline
+from mute_console.data.lanes.model import ShippingLanes
+from mute_console.data.lanes.settings import DEFAULT_LANES, LaneSettings
 from mute_console.data.sightings import Sightings, load_sightings
 from mute_console.data.ssp import SoundSpeedData, SoundSpeedProfile, load_sound_speed
 from mute_console.errors import MuteError

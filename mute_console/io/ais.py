@@ -1,4 +1,4 @@
-"""AIS files: CSV or raw NMEA position reports read into :mod:`mute_console.planning.ais`'s types.
+"""AIS files: CSV or raw NMEA position reports read into :mod:`mute_console.data.ais_fixes`' types.
 
 Accepted files (the format is sniffed from the content, or forced with ``fmt``)
 -------------------------------------------------------------------------------
@@ -36,7 +36,7 @@ Either format may hold several vessels: ``mmsi=`` picks one; without it a file
 with more than one MMSI is an error.
 
 :func:`load_ais_baseline` reads a file and turns one vessel into a baseline
-voyage with :func:`mute_console.planning.ais.ais_baseline`.
+voyage with :func:`mute_console.planning.ais_baseline.ais_baseline`.
 """
 
 from __future__ import annotations
@@ -54,20 +54,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from mute_console.data.ais_cleaning import DEFAULT_GAP_S, DEFAULT_LAND_TOLERANCE_M, DEFAULT_MAX_SPEED_KN
+from mute_console.data.ais_fixes import AisFixes, AisFleet, AisFormat, AisRead, VesselStatic, ais_file_error
 from mute_console.errors import MuteError
-from mute_console.planning.ais import (
-    DEFAULT_GAP_S,
-    DEFAULT_LAND_TOLERANCE_M,
-    DEFAULT_MAX_SPEED_KN,
-    AisBaseline,
-    AisFixes,
-    AisFleet,
-    AisFormat,
-    AisRead,
-    VesselStatic,
-    ais_baseline,
-    ais_file_error,
-)
+from mute_console.planning.ais_baseline import AisBaseline, ais_baseline
 
 if TYPE_CHECKING:
     from mute_console.data.environment import Environment

@@ -36,7 +36,7 @@ from mute_console.scenario import Scenario
 from mute_console.voyage import NM_M, Voyage
 
 if TYPE_CHECKING:
-    from mute_console.planning.ais import AisReader
+    from mute_console.data.ais_fixes import AisReader
 
 
 @dataclass(frozen=True)
@@ -211,7 +211,7 @@ def baseline_voyage(scenario: Scenario, env: Environment, read_ais: AisReader | 
     ``read_ais`` reads the AIS file of a baseline of kind ``ais`` (``mute_console.io.ais.read_ais``).
     """
     if scenario.baseline.kind != "synthetic":
-        from mute_console.planning.ais import ais_baseline_voyage
+        from mute_console.planning.ais_baseline import ais_baseline_voyage
 
         if read_ais is None:
             raise MuteError("baseline kind 'ais' needs an AIS reader (read_ais) to read baseline.ais_file")

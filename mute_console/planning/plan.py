@@ -17,8 +17,8 @@ from typing import Any, Literal
 import numpy as np
 
 from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
+from mute_console.data.ais_fixes import AisReader
 from mute_console.data.environment import Environment, load_environment
-from mute_console.planning.ais import AisReader
 from mute_console.planning.baseline import baseline_voyage
 from mute_console.planning.exposure import Exposure, VoyageSamples, sample_voyage, voyage_exposure
 from mute_console.planning.route import RoutePlan, route_for_scenario

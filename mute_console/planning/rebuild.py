@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from mute_console.acoustics.tl_field import TransmissionLossField
+from mute_console.data.ais_fixes import AisReader
 from mute_console.data.environment import Environment
 from mute_console.data.geo import METRES_PER_NM
 from mute_console.errors import MuteError
-from mute_console.planning.ais import AisReader
 from mute_console.planning.baseline import baseline_voyage
 from mute_console.planning.exposure import sample_voyage
 from mute_console.planning.plan import SUBSTEPS, Plan, scenario_exposure

@@ -38,10 +38,10 @@ import numpy as np
 
 from mute_console.acoustics.bands import power_sum_db
 from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
+from mute_console.data.ais_fixes import AisReader
 from mute_console.data.environment import Environment, load_environment
 from mute_console.data.geo import utm_to_latlon
 from mute_console.errors import MuteError
-from mute_console.planning.ais import AisReader
 from mute_console.planning.plan import SUBSTEPS, Plan, plan_scenario
 from mute_console.planning.speed.problem import DEFAULT_GRID_STEP_M
 from mute_console.scenario import Scenario

@@ -11,12 +11,14 @@ import numpy as np
 import pytest
 import yaml
 
+from mute_console.data.ais_cleaning import clean_track, find_gaps
+from mute_console.data.ais_fixes import AisFixes
 from mute_console.data.environment import Environment, load_environment
 from mute_console.data.geo import KNOT_M_S, lonlat_to_utm
 from mute_console.errors import MuteError
 from mute_console.io.ais import load_ais_baseline, parse_time, read_ais
 from mute_console.paths import SCENARIOS_DIR
-from mute_console.planning.ais import AisFixes, clean_track, find_gaps, resample_track
+from mute_console.planning.ais_baseline import resample_track
 from mute_console.planning.baseline import baseline_voyage
 from mute_console.scenario import load_scenario, parse_scenario
 

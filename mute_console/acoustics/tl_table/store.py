@@ -174,7 +174,7 @@ def provenance() -> tuple[dict[str, Any], dict[str, Any]]:
     """
     from mute_console.data.bathymetry import BUILD_VERSION, grid_cache_key
     from mute_console.data.environment import DEFAULT_ENVIRONMENT
-    from mute_console.data.lanes import LANES_VERSION
+    from mute_console.data.lanes.settings import LANES_VERSION
 
     hashed_files: dict[str, Any] = {}
     info_files: dict[str, Any] = {}

@@ -67,6 +67,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from pymoo.config import Config
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
 from pymoo.operators.crossover.sbx import cross_sbx
@@ -75,6 +76,8 @@ from pymoo.operators.mutation.pm import mut_pm
 from mute_console.planning.speed.ga.problem import ArrayPopulation, BatchEvaluator, PymooSpeedProblem
 from mute_console.planning.speed.ga.settings import GASettings
 from mute_console.planning.speed.result import GAProgress
+
+Config.warnings["not_compiled"] = False  # the GA uses numpy operators; the notice would print to stdout
 
 
 def binary_tournament(

@@ -5,7 +5,7 @@ optimiser, time budget s, whale model) to a scenario and re-validates it, so
 an impossible request fails with the scenario's own one-line reason.
 :func:`plan_with_progress` runs :func:`~mute_console.planning.plan.plan_scenario`
 (baseline, whales, BIT* route, speed tables, GA or DP, exposures) with its
-progress callback and its cancel check between stages and GA generations; a
+progress callback and its cancel check (between stages, GA generations and DP legs); a
 what-if on the ETA or the speed bounds keeps the route of the plan on screen
 and reuses its whales and speed tables where their content is unchanged.
 :class:`Replanner` runs it in a thread and reports through the

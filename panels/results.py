@@ -211,6 +211,8 @@ def tradeoff_markdown(job: TradeoffJob) -> str:
         lines.append(
             f"scenario ETA {own.eta_h:g} h: J_s {own.j_s_db:.2f} dB (baseline {own.baseline_j_s_db:.2f}), "
             f"fuel ≈ {own.fuel_t:.1f} t (baseline {own.baseline_fuel_t:.1f} t)"
+            if own.baseline_j_s_db is not None and own.baseline_fuel_t is not None
+            else f"scenario ETA {own.eta_h:g} h: J_s {own.j_s_db:.2f} dB, fuel ≈ {own.fuel_t:.1f} t"
         )
     if t.knee is not None:
         k = t.knee
@@ -218,6 +220,9 @@ def tradeoff_markdown(job: TradeoffJob) -> str:
     bad = [p for p in t.points if not p.feasible]
     if bad:
         lines.append(f"infeasible: {', '.join(f'{p.eta_h:g} h' for p in bad)}")
+    no_base = [p for p in t.points if p.feasible and not p.baseline_feasible]
+    if no_base:
+        lines.append(f"baseline infeasible (optimum shown): {', '.join(f'{p.eta_h:g} h' for p in no_base)}")
     lines.append("*fuel: admiralty-coefficient estimate with class defaults*")
     return "  \n".join(lines)
 
@@ -228,7 +233,7 @@ def tradeoff_chart(t: Tradeoff) -> tuple[tuple[NDArray[np.float64], ...], tuple[
     data = (
         np.array([p.eta_h for p in ok], float),
         np.array([p.j_s_db for p in ok], float),
-        np.array([p.baseline_j_s_db for p in ok], float),
+        np.array([np.nan if p.baseline_j_s_db is None else p.baseline_j_s_db for p in ok], float),
         np.array([p.fuel_t for p in ok], float),
     )
     series = (
@@ -283,7 +288,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
         t_compute.disabled = j.status.state == "running"  # (the thread is still alive when it reports done)
         if j.status.state != "done" or j.result is None:
             return
-        ok = sorted(j.result.feasible(), key=lambda p: p.eta_h)
+        ok = sorted((p for p in j.result.feasible() if p.eta_h in j.result.plans), key=lambda p: p.eta_h)
         if not ok:
             return
         options = [f"{p.eta_h:g}" for p in ok]

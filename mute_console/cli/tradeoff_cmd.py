@@ -62,11 +62,12 @@ def _tradeoff(args: argparse.Namespace) -> int:
         if not p.feasible:
             print(f"{p.eta_h:>7.2f}  infeasible: {p.reason}")
             continue
-        print(
-            f"{p.eta_h:>7.2f}{p.j_s_db:>9.2f}{p.baseline_j_s_db:>10.2f}{p.fuel_t:>8.1f}"
-            f"{p.baseline_fuel_t:>8.1f}{p.co2_t:>8.1f}{mark}"
-        )
+        base_j = "-" if p.baseline_j_s_db is None else f"{p.baseline_j_s_db:.2f}"
+        base_f = "-" if p.baseline_fuel_t is None else f"{p.baseline_fuel_t:.1f}"
+        mark += f" <- baseline infeasible: {p.baseline_reason}" if not p.baseline_feasible else ""
+        print(f"{p.eta_h:>7.2f}{p.j_s_db:>9.2f}{base_j:>10}{p.fuel_t:>8.1f}{base_f:>8}{p.co2_t:>8.1f}{mark}")
     print("J_s in dB re 1 uPa^2 h; fuel and CO2 are admiralty-coefficient estimates (t)")
+    print(f"fuel: {doc['fuel_note']}")
     if out is not None:
         print(f"figure: {out}")
     return 0

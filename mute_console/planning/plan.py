@@ -193,6 +193,7 @@ def plan_scenario(
     route: RoutePlan | None = None,
     objective_whales: WhaleTracks | None = None,
     route_whales: WhaleTracks | None = None,
+    scenario_whales: WhaleTracks | None = None,
 ) -> Plan:
     """Plan ``scenario``: route with BIT* (or the locked baseline track), speeds with GA or DP.
 
@@ -219,7 +220,9 @@ def plan_scenario(
     baseline's sample times, instead of the scenario's (an ensemble of draws stacked:
     :func:`~mute_console.planning.ensemble.plan_expected`); the plan's exposures are
     still the scenario's whales'. ``route_whales``: the whales of the route's cost raster
-    (positions only; default ``objective_whales``).
+    (positions only; default ``objective_whales``). ``scenario_whales``: the scenario's whales at the
+    baseline's sample times instead of simulating them on those times (the ETA trade-off samples one
+    simulation at every ETA); their times must be the sample times.
     """
 
     def report(fraction: float, message: str) -> None:
@@ -239,7 +242,12 @@ def plan_scenario(
     what_if = reuse is not None and speeds_only_change(reuse.scenario, scenario)
     baseline = baseline_voyage(scenario, env, read_ais)
     samples = sample_voyage(baseline, SUBSTEPS)
-    if (
+    if scenario_whales is not None:
+        t_w = np.asarray(scenario_whales.times_s)
+        if t_w.shape != samples.times_s.shape or not np.allclose(t_w, samples.times_s, rtol=0.0, atol=1e-6):
+            raise ValueError("scenario_whales must be sampled at the baseline's exposure sample times")
+        whales = scenario_whales
+    elif (
         what_if
         and reuse is not None
         and reuse.whales.times_s.shape == samples.times_s.shape

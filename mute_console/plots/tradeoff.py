@@ -18,10 +18,13 @@ def plot_tradeoff(t: Tradeoff, out: str | Path) -> Path:
     bad = [p for p in t.points if not p.feasible]
     fig, (ax_j, ax_f) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True)
     x = [p.eta_h for p in ok]
+    nan = float("nan")  # no baseline at an ETA it cannot make: a gap in its line
     ax_j.plot(x, [p.j_s_db for p in ok], "o-", color="#d6336c", ms=4, label="optimal (exact DP)")
-    ax_j.plot(x, [p.baseline_j_s_db for p in ok], "s--", color="#495057", ms=3, label="baseline")
+    base_j = [nan if p.baseline_j_s_db is None else p.baseline_j_s_db for p in ok]
+    base_f = [nan if p.baseline_fuel_t is None else p.baseline_fuel_t for p in ok]
+    ax_j.plot(x, base_j, "s--", color="#495057", ms=3, label="baseline")
     ax_f.plot(x, [p.fuel_t for p in ok], "o-", color="#d6336c", ms=4, label="optimal")
-    ax_f.plot(x, [p.baseline_fuel_t for p in ok], "s--", color="#495057", ms=3, label="baseline")
+    ax_f.plot(x, base_f, "s--", color="#495057", ms=3, label="baseline")
     for ax in (ax_j, ax_f):
         ax.axvline(
             t.scenario_eta_h, color="#1c7ed6", lw=1.2, ls=":", label=f"scenario ETA {t.scenario_eta_h:g} h"

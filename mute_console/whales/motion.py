@@ -203,6 +203,43 @@ class WhaleTracks:
         lat, lon = utm_to_latlon(self.xy_m[..., 0], self.xy_m[..., 1])
         return lat, lon
 
+    def at_times(self, times_s: ArrayLike) -> WhaleTracks:
+        """The same tracks at ``times_s`` (s, increasing): linear in time, held beyond the ends.
+
+        Positions, depths and velocities are interpolated; a time that is one of
+        ``self.times_s`` gives that sample exactly.
+        """
+        t = np.asarray(times_s, dtype=float).ravel()
+        if t.size < 1 or np.any(np.diff(t) <= 0):
+            raise MuteError("whale track times must be a strictly increasing 1-D array (s)")
+        tt = np.asarray(self.times_s, dtype=float)
+        if tt.size == 1:
+            idx, w = np.zeros(t.size, dtype=np.intp), np.zeros(t.size)
+            nxt = idx
+        else:
+            tc = np.clip(t, tt[0], tt[-1])
+            idx = np.clip(np.searchsorted(tt, tc, side="right") - 1, 0, tt.size - 2)
+            w = (tc - tt[idx]) / (tt[idx + 1] - tt[idx])
+            nxt = idx + 1
+
+        def lerp(a: NDArray[np.float64]) -> NDArray[np.float64]:
+            a = np.asarray(a, dtype=float)
+            shape = (1, t.size) + (1,) * (a.ndim - 2)
+            ww = w.reshape(shape)
+            return np.where(ww == 0.0, a[:, idx], a[:, idx] * (1.0 - ww) + a[:, nxt] * ww)
+
+        info = dict(self.info)
+        info["resampled_from"] = f"{tt.size} times, {tt[0]:.1f}-{tt[-1]:.1f} s"
+        return WhaleTracks(
+            times_s=t.copy(),
+            xy_m=lerp(self.xy_m),
+            depth_m=lerp(self.depth_m),
+            velocity_m_s=lerp(self.velocity_m_s),
+            motion=self.motion,
+            avoidance_events=np.asarray(self.avoidance_events).copy(),
+            info=info,
+        )
+
     def distance_m(self) -> NDArray[np.float64]:
         """Path length travelled by each whale (m), (n_whale,)."""
         return np.hypot(*np.moveaxis(np.diff(self.xy_m, axis=1), -1, 0)).sum(axis=1)

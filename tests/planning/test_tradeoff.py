@@ -83,3 +83,59 @@ def test_grid_knee_and_fuel_model() -> None:
     v = Voyage(np.array([0.0, 3600.0, 7200.0]), np.zeros((3, 2)), np.array([10.0, 20.0]))
     # fuel ~ v^3 t: the 20 kn hour burns 8 times the 10 kn hour
     assert fuel.fuel_t(v) == pytest.approx(9 * fuel.power_kw(np.array([10.0]))[0] * 190e-6)
+
+
+def _t30(**overrides: object):  # the 30 NM twin case: two moving whales, fixed route, analytic TL
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "sim"))
+    import sim_twin_case as case
+
+    from mute_console.scenario import parse_scenario
+
+    return case, parse_scenario(case.scenario_doc(**overrides), source="T30")
+
+
+def test_moving_whales_are_one_simulation_for_every_eta() -> None:
+    """Every ETA's whales are the one clock simulation sampled at that ETA's times (a per-ETA
+    simulation starts the whales at each ETA's first sample time, so they sit metres apart)."""
+    import numpy as np
+
+    from mute_console.planning.tradeoff import eta_tradeoff, whale_clock_s
+    from mute_console.whales import whales_for_scenario
+
+    case, sc = _t30()
+    own = sc.voyage.eta_h
+    t = eta_tradeoff(sc, [own - 0.25, own + 0.5], case.env(), case.field())
+    assert all(p.feasible and p.baseline_feasible for p in t.points) and len(t.plans) == 3
+    clock = whales_for_scenario(sc, case.env(), whale_clock_s(sc, own + 0.5, 10))
+    assert clock.times_s[-1] >= (own + 0.5) * 3600 - clock.times_s[1] + clock.times_s[0]
+    for eta, plan in t.plans.items():
+        same = clock.at_times(plan.whales.times_s)
+        assert np.abs(plan.whales.xy_m - same.xy_m).max() < 1e-6, eta
+    # at the scenario's own ETA the whales (and so the point) are mute plan's
+    own_plan = t.plans[round(own, 9)]
+    assert np.abs(own_plan.whales.xy_m - case.plan().whales.xy_m).max() < 1e-6
+    assert own_plan.optimal_exposure.j_s_db == pytest.approx(case.plan().optimal_exposure.j_s_db, abs=1e-6)
+    assert "one linear simulation" in t.notes["whales"]
+
+
+def test_an_infeasible_baseline_keeps_the_feasible_optimum() -> None:
+    """An ETA the baseline cannot make (its port ramp from 6 kn) but the optimum can, and a baseline
+    that breaks the speed-change rate: the optimum is reported, the baseline is said to be infeasible."""
+    from mute_console.planning.tradeoff import eta_tradeoff
+
+    case, sc = _t30(speed_orders={"max_change_kn_per_min": 0.1})
+    length_nm = sc.baseline.tdt_nm
+    fast = round(length_nm / 15.7, 3)  # 15.7 kn mean: within 8-16 kn, beyond the baseline's ramp from 6 kn
+    t = eta_tradeoff(sc, [fast], case.env(), case.field())
+    by_eta = {p.eta_h: p for p in t.points}
+    p = by_eta[fast]
+    assert p.feasible and p.j_s_db is not None and p.fuel_t is not None
+    assert not p.baseline_feasible and "baseline cannot be built" in p.baseline_reason
+    assert p.baseline_j_s_db is None and p.baseline_fuel_t is None and fast not in t.plans
+    own = by_eta[round(sc.voyage.eta_h, 9)]
+    assert own.feasible and own.baseline_j_s_db is not None  # the baseline exists but breaks the rate
+    assert not own.baseline_feasible and "breaks the speed orders" in own.baseline_reason
+    doc = t.to_dict()
+    assert doc["points"][0]["baseline_reason"] == p.baseline_reason and "fuel_note" in doc

@@ -42,8 +42,12 @@ VOYAGE_DASH: dict[str, list[int]] = {"baseline": [6, 4]}
 WHALE_COLOURS: tuple[str, ...] = ("#1c7ed6", "#37b24d", "#f59f00", "#ae3ec9", "#e8590c", "#0ca678", "#495057")
 REFERENCE_COLOUR = "#c92a2a"
 CURSOR_SYNC_KEY = "mute-time"
-BAND_FILLS: dict[str, str] = {"baseline": "rgba(73, 80, 87, 0.28)", "optimal": "rgba(214, 51, 108, 0.32)"}
+BAND_FILLS: dict[str, str] = {"baseline": "rgba(73, 80, 87, 0.45)", "optimal": "rgba(214, 51, 108, 0.5)"}
 """Fill of the SEL chart's whale-uncertainty bands (running J_s p10-p90 over the ensemble)."""
+FADED_WHALE_ALPHA = "33"
+"""Hex alpha of the whale lines behind the bands (20 %), so the bands stand out."""
+CHART_PADDING = (16, 12, 0, 0)
+"""uPlot padding (px: top, right, bottom, left): room for the top y tick label under the title."""
 BAND_KEY = "_band"
 """Series-config key marking a band edge (``(voyage, "hi" | "lo")``); removed before sending."""
 
@@ -106,7 +110,7 @@ def chart_data(series: ResultSeries) -> dict[str, Chart]:
         ys, configs = whale_lines(v, series.whale_ids)
         lo, hi = axis_range_db(v)
         if chart == "sel" and series.sel_bands:  # the whales fade behind the bands
-            configs = [{**c, "stroke": f"{c['stroke']}59", "width": 1.0} for c in configs]
+            configs = [{**c, "stroke": f"{c['stroke']}{FADED_WHALE_ALPHA}", "width": 0.8} for c in configs]
             band_ys, band_configs = sel_band_lines(series)
             ys += band_ys
             configs += band_configs
@@ -135,11 +139,12 @@ def sel_band_lines(series: ResultSeries) -> tuple[list[NDArray[np.float64]], lis
         p10, p50, p90 = (as_gaps(x) for x in b)
         colour = VOYAGE_COLOURS[name]
         words = "plan" if name == "optimal" else "baseline"
+        dash = {"dash": VOYAGE_DASH[name]} if name in VOYAGE_DASH else {}
         ys += [p90, p10, p50]
         configs += [
-            {"label": f"J_s {words} p90", "stroke": colour, "width": 0.6, BAND_KEY: (name, "hi")},
-            {"label": f"J_s {words} p10", "stroke": colour, "width": 0.6, BAND_KEY: (name, "lo")},
-            {"label": f"J_s {words} p50", "stroke": colour, "width": 2.2, "dash": [8, 3]},
+            {"label": f"J_s {words} p90", "stroke": colour, "width": 1.2, BAND_KEY: (name, "hi")},
+            {"label": f"J_s {words} p10", "stroke": colour, "width": 1.2, BAND_KEY: (name, "lo")},
+            {"label": f"J_s {words} p50", "stroke": colour, "width": 2.5, **dash},
         ]
     return ys, configs
 
@@ -177,8 +182,8 @@ def whale_legend_html(series: ResultSeries) -> str:
     bands = ""
     if series.sel_bands:
         bands = (
-            f'<span style="color:{VOYAGE_COLOURS["optimal"]}">▒ J_s plan p10-p90, ┅ p50</span> '
-            f'<span style="color:{VOYAGE_COLOURS["baseline"]}">▒ J_s baseline</span> '
+            f'<span style="color:{VOYAGE_COLOURS["optimal"]}">▒ J_s plan p10-p90, ━ p50</span> '
+            f'<span style="color:{VOYAGE_COLOURS["baseline"]}">▒ J_s baseline, ┅ p50</span> '
             '<span style="color:#868e96">(SEL chart: mean SEL of the whales so far, '
             "over the whale draws)</span><br>"
         )
@@ -372,6 +377,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
                 panel.charts[chart] = server.gui.add_uplot(
                     data, configs, title=title, scales=scales, bands=bands or None,  # type: ignore[arg-type]
                     axes=({"label": "t (h)"}, {"label": unit}), aspect=1.6, order=1.0 + k,
+                    padding=CHART_PADDING,
                     cursor={"sync": {"key": CURSOR_SYNC_KEY}},  # type: ignore[typeddict-item]
                     legend={"show": chart == "speed"},
                 )  # fmt: skip

@@ -56,8 +56,28 @@ def test_session_adds_the_bands_once_the_ensemble_is_done(env, field, plan: Plan
             assert clean[upper]["label"].endswith("p90") and clean[lower]["label"].endswith("p10")
             assert np.nanmin(data[lower]) >= lo and np.nanmax(data[upper]) <= hi
         assert "J_s plan p10-p90" in whale_legend_html(series)
+        assert_bands_stand_out(clean, bands)
     finally:
         session.close()
+
+
+def assert_bands_stand_out(clean: tuple[dict[str, Any], ...], bands: tuple[dict[str, Any], ...]) -> None:
+    """The bands are filled at >= 40 % opacity, their edges and median are drawn over faded whale lines,
+    and every chart leaves room above the plot for the top y tick label."""
+    import re
+
+    from panels.results import CHART_PADDING
+
+    for band in bands:
+        alpha = float(re.fullmatch(r"rgba\(.*,\s*([0-9.]+)\)", band["fill"]).group(1))
+        assert alpha >= 0.4, band
+    whales = [c for c in clean[1:] if not c["label"].startswith("J_s")]  # (0: the time axis)
+    edges = [c for c in clean if c["label"].startswith("J_s")]
+    assert whales and all(len(c["stroke"]) == 9 and int(c["stroke"][-2:], 16) <= 0x33 for c in whales)
+    assert min(c["width"] for c in edges) > max(c["width"] for c in whales)
+    medians = [c for c in edges if c["label"].endswith("p50")]
+    assert len(medians) == 2 and all(c["width"] >= 2 for c in medians)
+    assert CHART_PADDING[0] >= 12  # px above the plot: the top tick label is not cut by the title
 
 
 def test_no_bands_without_an_ensemble(env, field, plan: Plan) -> None:

@@ -11,7 +11,11 @@ optionally, every ``interval_s`` of simulated time. A replan at time ``t``:
 3. forecasts the whales over the rest of the voyage
    (:meth:`~mute_console.sim.whale_agent.WhaleAgent.forecast`);
 4. optimises the remaining legs' speeds with the scenario's optimiser (GA or
-   DP, :mod:`mute_console.planning.speed`) under the new constraints;
+   DP, :mod:`mute_console.planning.speed`) under the new constraints; with the
+   scenario's speed orders (``speed_orders``) the orders already given count
+   (:func:`sailed_limits`: the number used, the speed sailed now for the rate,
+   the time since the last order for the minimum interval), and the DP, which
+   meets them exactly, replans whatever the scenario's optimiser;
 5. publishes a new :class:`~mute_console.planning.plan.Plan` for the whole
    voyage: the legs already sailed (as planned, cut at ``t``) followed by the
    new legs, with its exposure recomputed by the planner's exposure model
@@ -42,6 +46,7 @@ from mute_console.data.geo import cumulative_length_m, polyline_length_m
 from mute_console.errors import MuteError
 from mute_console.planning.exposure import sample_times_s, sample_voyage
 from mute_console.planning.plan import SUBSTEPS, Plan, scenario_exposure
+from mute_console.planning.speed.constraints import STEP_TOL_KN, SpeedConstraints, speed_orders, violations
 from mute_console.planning.speed.dp import optimise_dp
 from mute_console.planning.speed.ga import GASpeedOptimiser
 from mute_console.planning.speed.planner import ga_settings_for_scenario
@@ -83,6 +88,29 @@ def constraint_changes(old: Constraints, new: Constraints) -> str:
     """``"eta_h changed"``, ``"eta_h, speed_max_kn changed"``... (empty if equal)."""
     names = [n for n in ("eta_h", "speed_min_kn", "speed_max_kn") if getattr(old, n) != getattr(new, n)]
     return f"{', '.join(names)} changed" if names else ""
+
+
+def sailed_limits(limits: SpeedConstraints | None, voyage: Voyage, t_s: float) -> SpeedConstraints | None:
+    """``limits`` for the rest of ``voyage`` from ``t_s`` (s): the orders given on the legs started
+    before ``t_s`` count against the maximum, the speed sailed at ``t_s`` (kn) is where the first
+    new leg changes from, and the time since the last order settled (min) delays the next one."""
+    if limits is None or not limits.active:
+        return limits
+    sailed = int(np.searchsorted(voyage.times_s, t_s - 1e-6, side="right"))  # legs started before t_s
+    sailed = min(sailed, voyage.n_legs)
+    if sailed == 0:
+        return limits
+    v = voyage.speeds_kn[:sailed]
+    orders = speed_orders(v, float(np.median(voyage.leg_duration_s)), limits)
+    since = math.inf if not orders else (t_s - float(voyage.times_s[orders[-1].settled_leg])) / 60.0
+    step = float(v[-1] - v[-2]) if sailed >= 2 else 0.0
+    return replace(
+        limits,
+        prior_orders=len(orders),
+        entry_speed_kn=float(v[-1]),
+        since_order_min=max(0.0, since),
+        entry_ramp=0 if abs(step) <= STEP_TOL_KN else (1 if step > 0 else -1),
+    )
 
 
 def remaining_route(route_xy_m: NDArray[np.float64], ship_xy_m: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -249,14 +277,22 @@ class PlannerAgent:
         c: Constraints,
     ) -> SpeedProblem:
         sc = self.scenario
+        limits = sailed_limits(sc.speed_constraints(), self.plan.optimal, t_s)
         return SpeedProblem(
             route, (c.eta_h * 3600.0 - t_s) / 3600.0, n_legs, c.speed_min_kn, c.speed_max_kn,
             sc.ship.je_class, sc.ship.length_m, forecast, self.field, weighting=sc.environment.weighting,
             substeps=SUBSTEPS, distance_tolerance_m=sc.voyage.distance_tolerance_m,
-            grid_step_m=self.grid_step_m, start_time_s=t_s,
+            grid_step_m=self.grid_step_m, start_time_s=t_s, constraints=limits,
         )  # fmt: skip
 
     def _optimise(self, problem: SpeedProblem, reason: str) -> SpeedResult:
+        limits = problem.constraints
+        if limits is not None and limits.active:
+            result = optimise_dp(problem)
+            broken = violations(result.speeds_kn, problem.dt_s, limits)
+            if broken:
+                raise MuteError(f"the replanned speeds break the speed orders: {'; '.join(broken)}")
+            return result
         if self.optimizer == "dp":
             return optimise_dp(problem)
         ga = GASpeedOptimiser(problem, ga_settings_for_scenario(self.scenario))

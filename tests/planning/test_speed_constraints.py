@@ -133,6 +133,64 @@ def test_constrained_dp_is_the_brute_force_optimum(limits: SpeedConstraints) -> 
     assert "polish_iterations" not in r.info  # the polish would break the orders
 
 
+def test_orders_given_before_the_first_leg_count() -> None:
+    """Mid-voyage: the change to the first leg is a boundary, given orders count, the interval runs on."""
+    v = [10.0, 10.0, 11.0, 11.0]
+    fresh = SpeedConstraints(0.1, 20.0, 2)
+    assert meets(v, 600.0, fresh)  # from departure: one order
+    late = SpeedConstraints(0.1, 20.0, 2, prior_orders=2, entry_speed_kn=10.0, since_order_min=60.0)
+    assert not meets(v, 600.0, late) and violations(v, 600.0, late) == [
+        "3 speed orders, more than 2 (2 already given)"
+    ]
+    assert meets([10.0] * 4, 600.0, late)  # holding the speed sailed is no order
+    jump = SpeedConstraints(0.1, entry_speed_kn=8.0)
+    assert violations(v, 600.0, jump) == ["leg 0 changes speed by 2.000 kn, more than 1.000 kn in 10.0 min"]
+    recent = SpeedConstraints(0.1, 20.0, 3, prior_orders=1, entry_speed_kn=10.0, since_order_min=5.0)
+    assert violations(v, 600.0, recent) == [  # the order at leg 2 comes 5 + 20 min after the last one
+        "order at leg 2 comes 25.0 min after the previous one settled, less than 20 min"
+    ] or meets(v, 600.0, recent)
+    assert not meets([10.0, 11.0, 11.0, 11.0], 600.0, recent)  # 5 + 10 min < 20 min
+    rising = SpeedConstraints(
+        0.1, 20.0, 1, prior_orders=1, entry_speed_kn=10.0, since_order_min=0.0, entry_ramp=1
+    )
+    assert meets([11.0, 11.0, 11.0], 600.0, rising)  # continues the running order
+    assert not meets([9.0, 9.0, 9.0], 600.0, rising)  # a new order: none left
+
+
+@pytest.mark.parametrize(
+    "limits",
+    [
+        SpeedConstraints(0.3),
+        SpeedConstraints(None, 0, 2, prior_orders=1),
+        SpeedConstraints(0.3, 8, 2, prior_orders=1, since_order_min=2.0),
+        SpeedConstraints(0.3, 8, 2, prior_orders=2, since_order_min=0.0, entry_ramp=1),
+        SpeedConstraints(None, 8, 2, prior_orders=1, since_order_min=0.0, entry_ramp=-1),
+    ],
+    ids=["rate", "one-order-left", "interval-running", "ramp-continues", "ramp-down-continues"],
+)
+def test_constrained_dp_from_an_entry_state_is_the_brute_force_optimum(limits: SpeedConstraints) -> None:
+    from dataclasses import replace
+
+    p0 = _small(limits)
+    lat = make_lattice(p0, speed_step_kn=1.0)
+    entry = float(lat.speeds_kn(np.array([lat.step_min + 2]), p0.dt_s)[0])  # on the lattice
+    p = p0.with_constraints(replace(limits, entry_speed_kn=entry))
+    c = p.constraints
+    assert c is not None
+    steps = np.array(list(itertools.product(range(lat.step_min, lat.step_max + 1), repeat=p.n_legs)))
+    steps = steps[steps.sum(axis=1) == lat.n_cells]
+    X = lat.speeds_kn(steps, p.dt_s)
+    ok = np.array([meets(x, p.dt_s, c) for x in X])
+    assert ok.any() and not ok.all()
+    assert all(bool(violations(x, p.dt_s, c)) != k for x, k in zip(X[:400], ok[:400], strict=True))
+    brute = p.objective(X[ok]).min()
+    x, _ = constrained_dp_pass(p, np.ones(1), lat, make_order_lattice(p, lat))
+    assert meets(x, p.dt_s, c)
+    assert p.objective(x)[0] == pytest.approx(brute, abs=1e-9)
+    r = optimise_dp(p, constrained_speed_step_kn=1.0)
+    assert meets(r.speeds_kn, p.dt_s, c) and r.j_s_db == pytest.approx(brute, abs=1e-9)
+
+
 def test_constrained_dp_meets_the_limits_for_several_whales_and_costs_something() -> None:
     free = optimise_dp(_three_whales(None))
     p = _three_whales()

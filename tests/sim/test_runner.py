@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 import sim_twin_case as case
@@ -305,3 +307,40 @@ def test_step_hooks_and_stop() -> None:
     assert seen == [0, 1, 2, 3, 4] and summary["steps"] == 5 and not summary["finished"]
     remove()
     assert sim.step() and seen == [0, 1, 2, 3, 4]
+
+
+def test_a_replan_counts_the_speed_orders_already_given() -> None:
+    """With at most 3 orders 30 min apart, a replan after the plan's first orders may give only the rest,
+    from the speed sailed, and not within 30 min of the last one: checked on the whole voyage."""
+    from mute_console.planning.plan import plan_scenario
+    from mute_console.planning.speed.constraints import speed_orders
+    from mute_console.scenario import parse_scenario
+
+    limits = {"max_change_kn_per_min": 0.2, "min_interval_min": 30.0, "max_orders": 3}
+    scenario = parse_scenario(case.scenario_doc(speed_orders=limits), source="T30 with speed orders")
+    first = plan_scenario(scenario, case.env(), case.field(), optimizer="dp")
+    v0, t0 = first.optimal.speeds_kn, first.optimal.times_s
+    orders0 = speed_orders(v0, float(np.median(first.optimal.leg_duration_s)), scenario.speed_constraints())
+    assert orders0, "the case needs a plan that gives an order"
+    state = TwinState()
+    sim = Simulation(
+        state, scenario, env=case.env(), field=case.field(), plan=first, grid_step_m=100.0, optimizer="dp"
+    )
+    settled_at = float(t0[orders0[0].settled_leg])
+    while sim.t_s < settled_at + 60.0:  # just after the first order settled
+        assert sim.step()
+    t_replan = sim.t_s
+    state.request_replan("test")
+    assert sim.step() and sim.planner.replans == 1, state.replan.message
+    full = sim.plan.optimal
+    v, t = full.speeds_kn, full.times_s
+    k = int(np.sum(t[1:] <= t_replan + 1e-6))  # the legs sailed (the last one cut at the replan)
+    np.testing.assert_allclose(v[:k], v0[:k])
+    orders = speed_orders(v, 1.0, scenario.speed_constraints())
+    assert len(orders) <= 3, [(o.first_leg, o.from_kn, o.to_kn) for o in orders]
+    for a, b in itertools.pairwise(orders):
+        gap_min = (t[b.first_leg] - t[a.settled_leg]) / 60.0
+        assert gap_min >= 30.0 - 1e-6, (a, b, gap_min)
+    steps = np.abs(np.diff(v))
+    allowed = 0.2 * np.diff(t)[1:] / 60.0  # kn per leg boundary, at the later leg's duration
+    assert np.all(steps <= np.maximum(allowed, 0.2 * np.diff(t)[:-1] / 60.0) + 1e-6), steps

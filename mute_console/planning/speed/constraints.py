@@ -18,6 +18,13 @@ limits on a per-leg profile ``v_0 .. v_{n-1}`` (kn, legs of ``dt`` s):
   the next order starts.
 * **maximum number of orders** ``max_orders`` (K).
 
+Mid-voyage (a replan): ``prior_orders`` orders were already given and count
+against K; ``entry_speed_kn`` is the speed sailed just before the first leg, so
+the change to the first leg is a leg boundary like any other (the rate applies,
+it is an order, and it continues a running order when ``entry_ramp`` says the
+speed was changing the same way); ``since_order_min`` is the time since the last
+order settled, so the first new order waits until T has passed.
+
 Default rate. ``DEFAULT_MAX_CHANGE_KN_PER_MIN`` = 0.1 kn/min (1 kn per 10 min),
 an engineering default for a 200 m merchant ship at sea speed, not a measured
 value for any ship. For reference, MAN Diesel & Turbo's load-up programme for
@@ -54,6 +61,14 @@ class SpeedConstraints:
     max_change_kn_per_min: float | None = None
     min_interval_min: float = 0.0
     max_orders: int | None = None
+    prior_orders: int = 0
+    """Orders already given before the first leg (a replan mid-voyage); they count against max_orders."""
+    entry_speed_kn: float | None = None
+    """Speed sailed just before the first leg (kn); None: the first leg is the departure speed."""
+    since_order_min: float = math.inf
+    """Time from the last order's last change to the start of the first leg (min)."""
+    entry_ramp: int = 0
+    """+1 / -1: the speed rose / fell at the boundary just before the first leg (an order running)."""
 
     def __post_init__(self) -> None:
         a = self.max_change_kn_per_min
@@ -63,6 +78,28 @@ class SpeedConstraints:
             raise MuteError(f"min_interval_min must be >= 0 min, got {self.min_interval_min}")
         if self.max_orders is not None and self.max_orders < 0:
             raise MuteError(f"max_orders must be >= 0, got {self.max_orders}")
+        if self.prior_orders < 0 or self.entry_ramp not in (-1, 0, 1) or not self.since_order_min >= 0:
+            raise MuteError("prior_orders must be >= 0, entry_ramp -1, 0 or 1, since_order_min >= 0 min")
+        if self.entry_speed_kn is not None and not math.isfinite(self.entry_speed_kn):
+            raise MuteError(f"entry_speed_kn must be finite, got {self.entry_speed_kn}")
+
+    @property
+    def orders_left(self) -> int | None:
+        """Orders still allowed after ``prior_orders`` (None: no limit)."""
+        return None if self.max_orders is None else max(0, self.max_orders - self.prior_orders)
+
+    def entry_wait_legs(self, dt_s: float) -> int:
+        """Leg boundaries (from the one before the first leg) that must pass before a new order starts."""
+        if self.prior_orders == 0 or self.min_interval_min <= 0:
+            return 0
+        rest_s = (self.min_interval_min - min(self.since_order_min, 1e9)) * 60.0
+        return max(0, math.ceil(rest_s / dt_s - 1e-9))
+
+    def _entry_state(self, dt_s: float, hold: int) -> tuple[int, int, int]:
+        """(previous change sign, orders used, settled boundary) of :func:`_meets_from` for the profile
+        with the entry speed prepended."""
+        settled = 1 + self.entry_wait_legs(dt_s) - hold if self.prior_orders > 0 else -1
+        return self.entry_ramp, self.prior_orders, settled
 
     @property
     def active(self) -> bool:
@@ -88,6 +125,8 @@ class SpeedConstraints:
             parts.append(f"orders at least {self.min_interval_min:g} min apart")
         if self.max_orders is not None:
             parts.append(f"at most {self.max_orders} speed orders")
+        if self.prior_orders:
+            parts.append(f"{self.prior_orders} already given")
         return ", ".join(parts) if parts else "no operational limits"
 
     def to_dict(self) -> dict[str, float | int | None]:
@@ -134,6 +173,9 @@ def speed_orders(speeds_kn: ArrayLike, dt_s: float, constraints: SpeedConstraint
 def violations(speeds_kn: ArrayLike, dt_s: float, constraints: SpeedConstraints) -> list[str]:
     """Plain-language reasons a profile (kn) breaks ``constraints``; empty when it meets them."""
     v = np.asarray(speeds_kn, dtype=float).ravel()
+    entry = constraints.entry_speed_kn is not None
+    if entry:  # the entry speed as leg -1: the change to the first leg is a boundary
+        v = np.r_[float(constraints.entry_speed_kn), v]  # type: ignore[arg-type]
     out: list[str] = []
     step = constraints.max_step_kn(dt_s)
     if v.size > 1 and math.isfinite(step):
@@ -141,17 +183,31 @@ def violations(speeds_kn: ArrayLike, dt_s: float, constraints: SpeedConstraints)
         worst = int(np.argmax(jump))
         if jump[worst] > step + STEP_TOL_KN:
             out.append(
-                f"leg {worst + 1} changes speed by {jump[worst]:.3f} kn, more than {step:.3f} kn "
+                f"leg {worst + 1 - entry} changes speed by {jump[worst]:.3f} kn, more than {step:.3f} kn "
                 f"in {dt_s / 60:.1f} min"
             )
     orders = speed_orders(v, dt_s, constraints)
-    if constraints.max_orders is not None and len(orders) > constraints.max_orders:
-        out.append(f"{len(orders)} speed orders, more than {constraints.max_orders}")
     hold = constraints.hold_legs(dt_s)
-    for a, b in itertools.pairwise(orders):
-        if b.first_leg - a.settled_leg < hold:
+    previous: list[SpeedOrder] = []
+    if entry:
+        ramp, _, settled = constraints._entry_state(dt_s, hold)
+        first = orders[0] if orders else None
+        running = first is not None and first.first_leg == 1 and ramp != 0
+        if first is not None and running and np.sign(first.to_kn - first.from_kn) == ramp:
+            previous = [orders.pop(0)]  # continues the order running at the first leg
+        elif constraints.prior_orders > 0:
+            previous = [SpeedOrder(settled, settled, 0.0, 0.0)]  # where the last given order settled
+    given = len(orders) + constraints.prior_orders
+    if constraints.max_orders is not None and given > constraints.max_orders:
+        out.append(
+            f"{given} speed orders, more than {constraints.max_orders}"
+            + (f" ({constraints.prior_orders} already given)" if constraints.prior_orders else "")
+        )
+    for a, b in itertools.pairwise(previous + orders):
+        if b.first_leg - a.settled_leg < hold and constraints.min_interval_min > 0:
+            gap_min = (b.first_leg - a.settled_leg) * dt_s / 60
             out.append(
-                f"order at leg {b.first_leg} comes {(b.first_leg - a.settled_leg) * dt_s / 60:.1f} min "
+                f"order at leg {b.first_leg - entry} comes {gap_min:.1f} min "
                 f"after the previous one settled, less than {constraints.min_interval_min:g} min"
             )
             break
@@ -193,9 +249,15 @@ def _structure(
 @nb.njit(cache=True)
 def _meets(v: NDArray[np.float64], step: float, hold: int, max_orders: int) -> bool:
     """True when profile ``v`` (kn) meets the rate, hold and order limits (as :func:`violations`)."""
-    orders = 0
-    prev = 0
-    settled = -1
+    return _meets_from(v, step, hold, max_orders, 0, 0, -1)
+
+
+@nb.njit(cache=True)
+def _meets_from(
+    v: NDArray[np.float64], step: float, hold: int, max_orders: int, prev: int, orders: int, settled: int
+) -> bool:
+    """:func:`_meets` from a state: the sign of the change before ``v[1]``, orders used, the boundary
+    where the last order settled."""
     for b in range(1, v.size):
         d = v[b] - v[b - 1]
         if abs(d) <= STEP_TOL_KN:
@@ -220,7 +282,11 @@ def meets(speeds_kn: ArrayLike, dt_s: float, constraints: SpeedConstraints) -> b
     step = constraints.max_step_kn(dt_s)
     hold = constraints.hold_legs(dt_s) if constraints.min_interval_min > 0 else 1
     k = -1 if constraints.max_orders is None else int(constraints.max_orders)
-    return bool(_meets(np.ascontiguousarray(speeds_kn, dtype=float).ravel(), step, hold, k))
+    v = np.ascontiguousarray(speeds_kn, dtype=float).ravel()
+    if constraints.entry_speed_kn is None:
+        return bool(_meets(v, step, hold, k))
+    prev, used, settled = constraints._entry_state(dt_s, hold)
+    return bool(_meets_from(np.r_[constraints.entry_speed_kn, v], step, hold, k, prev, used, settled))
 
 
 def repair_profile(

@@ -293,7 +293,50 @@ def make_order_lattice(problem: SpeedProblem, lat: Lattice) -> OrderLattice:
     limited = c.max_orders is not None
     hold = c.hold_legs(problem.dt_s) if c.min_interval_min > 0 else 1
     ramps = limited or hold > 1
-    return OrderLattice(max_step, hold, int(c.max_orders) if limited else -1, ramps)
+    left = c.orders_left
+    return OrderLattice(max_step, hold, int(left) if left is not None else -1, ramps)
+
+
+def _entry(problem: SpeedProblem, lat: Lattice, ol: OrderLattice) -> tuple[int, int, int] | None:
+    """(lattice step index, mode, mode when settled) of the speed sailed before the first leg; None: a
+    departure. The settled mode counts the legs still to wait (``entry_wait_legs``): a hold or a new
+    order at the first boundary starts from it, a running order continues from the ramp mode."""
+    c = problem.constraints
+    if c is None or c.entry_speed_kn is None:
+        return None
+    a = round(c.entry_speed_kn * KN_M_S * problem.dt_s / lat.cell_m) - lat.step_min
+    if ol.n_modes == 1:
+        return a, 0, 0
+    settled = ol.hold - 1 - c.entry_wait_legs(problem.dt_s)  # -1: the first leg must hold
+    if c.entry_ramp != 0:
+        return a, ol.hold if c.entry_ramp > 0 else ol.hold + 1, settled
+    return a, settled, settled
+
+
+def _exact_entry(
+    problem: SpeedProblem, lat: Lattice, speeds: NDArray[np.float64], entry_step: int
+) -> NDArray[np.float64]:
+    """The lattice profile with its first legs held at the entry speed exactly (kn).
+
+    The lattice holds the entry speed to within half a speed step; the held legs are set to it and
+    the distance this moves is taken up by an equal shift of the later legs (which keeps every later
+    change). Kept on the lattice when the shift would break a limit or a speed bound."""
+    c = problem.constraints
+    assert c is not None and c.entry_speed_kn is not None
+    v_e = float(c.entry_speed_kn)
+    n = speeds.size
+    v_lat = float(lat.speeds_kn(np.array([entry_step + lat.step_min]), problem.dt_s)[0])
+    held = 0
+    while held < n and abs(speeds[held] - v_lat) <= 1e-9:
+        held += 1
+    if held == 0 or held == n:
+        return speeds
+    out = speeds.copy()
+    out[:held] = v_e
+    out[held:] += (speeds[:held] - v_e).sum() / (n - held)
+    lo, hi = problem.speed_min_kn - 1e-9, problem.speed_max_kn + 1e-9
+    ok = out.min() >= lo and out.max() <= hi and problem.is_feasible(out)[0]
+    return out if ok else speeds
 
 
 @nb.njit(cache=True)
@@ -439,6 +482,7 @@ def constrained_dp_pass(
     length is not a whole number of constant-speed legs).
     """
     ol = orders or make_order_lattice(problem, lat)
+    entry = _entry(problem, lat, ol)
     n = problem.n_legs
     n_a = lat.step_max - lat.step_min + 1
     table = problem.power_table(np.asarray(weights, dtype=float))
@@ -462,6 +506,8 @@ def constrained_dp_pass(
         # orders given before leg i: the k-th starts at boundary >= 1 + (k - 1) hold,
         # so k <= 1 + (i - 2) / hold
         k_max = n_k - 1 if not limited else min(n_k - 1, 0 if i < 2 else 1 + (i - 2) // ol.hold)
+        if entry is not None:  # the first leg may be an order too
+            k_max = n_k - 1 if not limited else min(n_k - 1, 1 + (i - 1) // ol.hold)
         _constrained_step(cost, first_next, value, ol.hold, ol.max_step, ol.ramps, limited, k_max, out, pol)
         policies[i] = pol
         value = out
@@ -470,10 +516,29 @@ def constrained_dp_pass(
     cost0, first_next = first_cost
     start_mode = ol.hold - 1 if n_m > 1 else 0  # departure: settled, free to order
     totals = np.full(n_a, np.inf)
+    starts = np.zeros((n_a, 2), dtype=np.intp)
+    starts[:, 1] = start_mode
     for a in range(n_a):
         cn = a + first_next
-        if 0 <= cn < value.shape[0]:
-            totals[a] = cost0[0, a] + value[cn, a, 0, start_mode]
+        if not 0 <= cn < value.shape[0]:
+            continue
+        if entry is not None:  # the first leg follows the speed sailed before it
+            d = a - entry[0]
+            if abs(d) > ol.max_step:
+                continue
+            if n_m > 1 or limited:
+                ramp = entry[1] >= ol.hold and (d > 0) == (entry[1] == ol.hold) and d != 0
+                if ramp or entry[2] >= 0:
+                    m_entry = entry[1] if ramp else entry[2]
+                    k0, m0 = _transition(m_entry, d, 0, ol.hold, ol.max_step, ol.ramps, limited)
+                elif d == 0:  # the last order settled just now: hold the first leg, then count
+                    k0, m0 = 0, 0
+                else:
+                    continue
+                if k0 < 0 or k0 >= n_k:
+                    continue
+                starts[a] = k0, m0
+        totals[a] = cost0[0, a] + value[cn, a, starts[a, 0], starts[a, 1]]
     a = int(np.argmin(totals))
     best = float(totals[a])
     if not math.isfinite(best):
@@ -484,7 +549,7 @@ def constrained_dp_pass(
         )
     steps = np.empty(n, dtype=np.intp)
     steps[0] = lat.step_min + a
-    c, k, m = int(steps[0]), 0, start_mode
+    c, k, m = int(steps[0]), int(starts[a, 0]), int(starts[a, 1])
     for i in range(1, n):
         lo, _ = _reachable(lat, n, i)
         d = int(policies[i][c - lo, a, k, m - top]) if m >= top else 0
@@ -495,7 +560,8 @@ def constrained_dp_pass(
         c += int(steps[i])
     if c != lat.n_cells:
         raise MuteError("internal: constrained DP path does not end on the route length")
-    return lat.speeds_kn(steps, problem.dt_s), best
+    speeds = lat.speeds_kn(steps, problem.dt_s)
+    return (speeds if entry is None else _exact_entry(problem, lat, speeds, entry[0])), best
 
 
 def _mm(
@@ -510,9 +576,11 @@ def _mm(
     e_prev = problem.energy(x_prev)[0]
     history = [MMIteration(0, float(problem.objective(x_prev)[0]), float("nan"), 0, time.perf_counter() - t0)]
     w = np.ones(problem.n_whales) if start == "uniform" else 1.0 / e_prev
-    best_x, best_j = x_prev, history[0].j_s_db
     reason = "max_iterations"
     constrained = problem.constraints is not None and problem.constraints.active
+    # the start is a candidate only when it meets the limits (mid-voyage it may not follow the entry speed)
+    start_ok = not constrained or bool(problem.is_feasible(x_prev)[0])
+    best_x, best_j = x_prev, history[0].j_s_db if start_ok else math.inf
     orders = make_order_lattice(problem, lat) if constrained else None
     for it in range(1, settings.max_iterations + 1):
         if orders is not None:

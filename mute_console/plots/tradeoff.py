@@ -23,6 +23,12 @@ def plot_tradeoff(t: Tradeoff, out: str | Path) -> Path:
     base_j = [nan if p.baseline_j_s_db is None else p.baseline_j_s_db for p in ok]
     base_f = [nan if p.baseline_fuel_t is None else p.baseline_fuel_t for p in ok]
     ax_j.plot(x, base_j, "s--", color="#495057", ms=3, label="baseline")
+    no_base = [p for p in ok if not p.baseline_feasible]
+    if no_base:
+        ax_j.plot(
+            [p.eta_h for p in no_base], [p.j_s_db for p in no_base], "o", mfc="none", mec="#495057", ms=10,
+            label="baseline infeasible (optimum shown)",
+        )  # fmt: skip
     ax_f.plot(x, [p.fuel_t for p in ok], "o-", color="#d6336c", ms=4, label="optimal")
     ax_f.plot(x, base_f, "s--", color="#495057", ms=3, label="baseline")
     for ax in (ax_j, ax_f):

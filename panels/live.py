@@ -3,7 +3,8 @@
 In replay mode the ship, whales, levels and SEL are the recording's
 (``mute serve --replay FILE`` or the Open button); in live mode (``--ros``
 or ``--live``) the simulation, and through the ROS 2 bridge external
-topics, move them, and What-if changes go to the twin's planner.
+topics, move them, and What-if changes go to the twin's planner. The
+controls are per tab (:mod:`panels.per_client`), disabled in a viewer's tab.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
+from mute_console.console.access import AccessDenied
 from mute_console.errors import MuteError
+from panels.per_client import TabElement
 
 if TYPE_CHECKING:
     from scene.app import ConsoleApp
@@ -41,38 +44,46 @@ def mode_markdown(app: ConsoleApp) -> str:
     return f"**plan** of {plan.scenario.name}: scrub with the timeline, replan with What-if"
 
 
-def _client(event: viser.GuiEvent) -> int | None:
-    return event.client.client_id if event.client is not None else None
-
-
 @dataclass
 class LivePanel:
     mode: viser.GuiMarkdownHandle
-    recording: viser.GuiDropdownHandle[str] | None
-    open: viser.GuiButtonHandle | None
-    back: viser.GuiButtonHandle
+    recording: TabElement | None
+    open: TabElement | None
+    back: TabElement
 
 
 def install(server: viser.ViserServer, app: ConsoleApp) -> LivePanel:
     session = app.session
     files = {p.name: p for p in sorted(Path(app.recordings_dir).glob("*.mcap"))}
-    with server.gui.add_folder("Live / replay", expand_by_default=False):
-        mode = server.gui.add_markdown(mode_markdown(app))
-        recording = open_button = None
-        if files:
-            recording = server.gui.add_dropdown("Recording", list(files))
-            open_button = server.gui.add_button("Open recording")
-        back = server.gui.add_button(
-            "Back to scenario", hint="reload the scenario file shown before the replay and plan it"
-        )
+    tabs = app.tabs
+    with server.gui.add_folder("Live / replay", expand_by_default=False) as folder:
+        mode = server.gui.add_markdown(mode_markdown(app), order=1.0)
+    recording = open_button = None
+    if files:
+        names = list(files)
+        recording = tabs.add(
+            folder, lambda g: g.add_dropdown("Recording", names, order=2.0), action="replay", mirror=True,
+            value=names[0],
+        )  # fmt: skip
+        open_button = tabs.add(folder, lambda g: g.add_button("Open recording", order=3.0), action="replay")
+    back = tabs.add(
+        folder,
+        lambda g: g.add_button(
+            "Back to scenario", hint="reload the scenario file shown before the replay and plan it", order=4.0
+        ),
+        action="scenario",
+    )
     panel = LivePanel(mode, recording, open_button, back)
 
     if open_button is not None and recording is not None:
+        chosen = recording
 
         @open_button.on_click
         def _(event: viser.GuiEvent) -> None:
             try:
-                session.open_recording(files[recording.value], client=_client(event))
+                session.open_recording(files[chosen.value_of(event.client_id)], client=event.client_id)
+            except AccessDenied as exc:
+                tabs.notify(event.client_id, "Viewer", str(exc))
             except MuteError as exc:
                 session.state.notify("error", " ".join(str(exc).split("\n")))
 
@@ -82,7 +93,9 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> LivePanel:
             session.state.notify("warning", "live mode: the twin drives the console")
             return
         try:
-            session.back_to_scenario(client=_client(event))
+            session.back_to_scenario(client=event.client_id)
+        except AccessDenied as exc:
+            tabs.notify(event.client_id, "Viewer", str(exc))
         except MuteError as exc:
             session.state.notify("error", " ".join(str(exc).split("\n")))
 

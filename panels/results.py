@@ -20,9 +20,11 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
+from mute_console.console.access import AccessDenied
 from mute_console.console.levels import REFERENCE_LEVELS, as_gaps, axis_range_db, heard
 from mute_console.console.series import ResultSeries
 from mute_console.errors import MuteError
+from panels.per_client import TabElement
 
 if TYPE_CHECKING:
     from scene.app import ConsoleApp
@@ -132,7 +134,7 @@ class ResultsPanel:
     folder: viser.GuiFolderHandle
     table: viser.GuiMarkdownHandle
     history: viser.GuiMarkdownHandle
-    pin: viser.GuiButtonHandle
+    pin: TabElement
     legend: viser.GuiHtmlHandle
     charts: dict[str, viser.GuiUplotHandle] = field(default_factory=dict)
 
@@ -141,21 +143,26 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
     session = app.session
     with server.gui.add_folder("Results") as folder:
         table = server.gui.add_markdown(results_markdown(None), order=0.0)
-        with server.gui.add_folder("Plan history", order=0.1):
-            history = server.gui.add_markdown(session.history.markdown())
-            pin = server.gui.add_button("Pin current plan", hint="keep it in the history for comparison")
+        with server.gui.add_folder("Plan history", order=0.1) as history_folder:
+            history = server.gui.add_markdown(session.history.markdown(), order=1.0)
         legend = server.gui.add_html("", order=0.2)
+    pin = app.tabs.add(
+        history_folder,
+        lambda g: g.add_button("Pin current plan", hint="keep it in the history for comparison", order=2.0),
+        action="pin",
+    )
     panel = ResultsPanel(folder, table, history, pin, legend)
 
     @pin.on_click
     def _(event: viser.GuiEvent) -> None:
         try:
-            record = session.history.pin()
+            session.pin_plan(event.client_id)
+        except AccessDenied as exc:
+            app.tabs.notify(event.client_id, "Viewer", str(exc))
+            return
         except MuteError as exc:
             session.state.notify("warning", str(exc))
             return
-        client = event.client.client_id if event.client is not None else None
-        session.audit.record(client, "pin", "done", f"plan {record.number}")
         history.content = session.history.markdown()
 
     def show(_s: Any = None) -> None:

@@ -1,4 +1,7 @@
-"""Scenario panel: pick one of ``scenarios/``, the whale count and seed, and reload (which replans)."""
+"""Scenario panel: pick one of ``scenarios/``, the whale count and seed, and reload (which replans).
+
+The inputs are per tab (:mod:`panels.per_client`), disabled in a viewer's tab.
+"""
 
 from __future__ import annotations
 
@@ -8,8 +11,10 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
+from mute_console.console.access import AccessDenied
 from mute_console.errors import MuteError
 from mute_console.scenario import Scenario, list_scenarios, load_scenario
+from panels.per_client import TabElement
 
 if TYPE_CHECKING:
     from scene.app import ConsoleApp
@@ -32,10 +37,10 @@ def scenario_summary(sc: Scenario | None) -> str:
 
 @dataclass
 class ScenarioPanel:
-    choice: viser.GuiDropdownHandle[str]
-    whales: viser.GuiNumberHandle[int]
-    seed: viser.GuiNumberHandle[int]
-    reload: viser.GuiButtonHandle
+    choice: TabElement
+    whales: TabElement
+    seed: TabElement
+    reload: TabElement
     summary: viser.GuiMarkdownHandle
     files: dict[str, Path]
 
@@ -46,16 +51,30 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ScenarioPanel:
     current = session.state.scenario
     current_name = Path(current.path).stem if current is not None and current.path else None
     options = list(files) or ["(none)"]
-    with server.gui.add_folder("Scenario"):
-        choice = server.gui.add_dropdown(
-            "Scenario", options, initial_value=current_name if current_name in files else options[0]
-        )
-        whales = server.gui.add_number(
-            "Whales", 5, min=1, max=50, step=1, hint="whales sampled (kde scenarios)"
-        )
-        seed = server.gui.add_number("Seed", 0, min=0, max=1_000_000, step=1, hint="whale sampling seed")
-        reload = server.gui.add_button("Reload", hint="load the scenario with these whales and plan it")
-        summary = server.gui.add_markdown(scenario_summary(current))
+    first = current_name if current_name in files else options[0]
+    with server.gui.add_folder("Scenario") as folder:
+        summary = server.gui.add_markdown(scenario_summary(current), order=5.0)
+    tabs = app.tabs
+    choice = tabs.add(
+        folder, lambda g: g.add_dropdown("Scenario", options, initial_value=first, order=1.0),
+        action="scenario", mirror=True, value=first,
+    )  # fmt: skip
+    whales = tabs.add(
+        folder,
+        lambda g: g.add_number("Whales", 5, min=1, max=50, step=1, hint="whales sampled (kde)", order=2.0),
+        action="scenario", mirror=True, value=5,
+    )  # fmt: skip
+    seed = tabs.add(
+        folder,
+        lambda g: g.add_number("Seed", 0, min=0, max=1_000_000, step=1, hint="whale sampling seed",
+                               order=3.0),
+        action="scenario", mirror=True, value=0,
+    )  # fmt: skip
+    reload = tabs.add(
+        folder,
+        lambda g: g.add_button("Reload", hint="load the scenario with these whales and plan it", order=4.0),
+        action="scenario",
+    )
     panel = ScenarioPanel(choice, whales, seed, reload, summary, files)
 
     def show(_topic: str, sc: Any) -> None:
@@ -72,19 +91,21 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ScenarioPanel:
 
     @reload.on_click
     def _(event: viser.GuiEvent) -> None:
-        client = event.client.client_id if event.client is not None else None
-        path = files.get(choice.value)
+        client = event.client_id
+        name = choice.value_of(client)
+        path = files.get(name)
         if path is None:
-            session.state.notify("error", f"no scenario file {choice.value!r} in {app.scenarios_dir}")
+            session.state.notify("error", f"no scenario file {name!r} in {app.scenarios_dir}")
             return
         try:
             sc = load_scenario(path)
             if sc.whales.source == "kde":
-                session.open_scenario(
-                    path, whale_count=int(whales.value), whale_seed=int(seed.value), client=client
-                )
+                count, whale_seed = int(whales.value_of(client)), int(seed.value_of(client))
+                session.open_scenario(path, whale_count=count, whale_seed=whale_seed, client=client)
             else:
                 session.open_scenario(path, client=client)
+        except AccessDenied as exc:
+            tabs.notify(client, "Viewer", str(exc))
         except MuteError as exc:
             session.state.notify("error", " ".join(str(exc).split("\n")))
 

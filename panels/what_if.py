@@ -9,6 +9,10 @@ shared state's constraints: a good value is applied once typing has settled
 shows here. A line under the fields says what the plan on screen was
 planned with, and marks the fields "not applied" while they differ from it.
 Replan runs in the background; Cancel stops it at once.
+
+The inputs and buttons are per tab (:mod:`panels.per_client`): each tab
+types into its own fields, disabled in a viewer's tab; what is applied
+shows in every tab.
 """
 
 from __future__ import annotations
@@ -19,8 +23,10 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
-from mute_console.console.what_if_input import fmt, read_what_if
+from mute_console.console.access import AccessDenied
+from mute_console.console.what_if_input import fmt, read_number, read_what_if
 from mute_console.sim.state import Constraints, ReplanStatus
+from panels.per_client import TabElement
 
 if TYPE_CHECKING:
     from scene.app import ConsoleApp
@@ -49,16 +55,16 @@ LABELS: dict[str, str] = {
 
 @dataclass
 class WhatIfPanel:
-    eta: viser.GuiTextHandle
-    speed_min: viser.GuiTextHandle
-    speed_max: viser.GuiTextHandle
-    planner: viser.GuiDropdownHandle[str]
-    budget: viser.GuiTextHandle
-    whale_model: viser.GuiDropdownHandle[str]
-    input_status: viser.GuiMarkdownHandle
+    eta: TabElement
+    speed_min: TabElement
+    speed_max: TabElement
+    planner: TabElement
+    budget: TabElement
+    whale_model: TabElement
+    input_status: TabElement
     applied: viser.GuiMarkdownHandle
-    replan: viser.GuiButtonHandle
-    cancel: viser.GuiButtonHandle
+    replan: TabElement
+    cancel: TabElement
     progress: viser.GuiProgressBarHandle
     status: viser.GuiMarkdownHandle
 
@@ -100,24 +106,42 @@ def applied_markdown(plan: Any, c: Constraints | None, optimizer: str | None, mo
 def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     session = app.session
     state = session.state
+    tabs = app.tabs
     c = state.constraints or Constraints(12.0, 8.0, 16.0)
-    with server.gui.add_folder("What-if"):
-        eta = server.gui.add_text(LABELS["eta_h"], fmt(c.eta_h), hint="arrival time after departure (h)")
-        speed_min = server.gui.add_text(LABELS["speed_min_kn"], fmt(c.speed_min_kn), hint="knots")
-        speed_max = server.gui.add_text(LABELS["speed_max_kn"], fmt(c.speed_max_kn), hint="knots")
-        planner = server.gui.add_dropdown("Planner", list(PLANNERS), initial_value="scenario's own")
-        budget = server.gui.add_text(
-            LABELS["time_budget_s"], "60", hint="speed optimiser time budget (s, GA)"
-        )
-        whale_model = server.gui.add_dropdown(
-            "Whale model", list(WHALE_MODELS), initial_value="scenario's own"
-        )
-        input_status = server.gui.add_markdown("")
-        applied = server.gui.add_markdown("")
-        replan = server.gui.add_button("Replan", color="green", hint="plan the voyage with these settings")
-        cancel = server.gui.add_button("Cancel", color="red", disabled=True, hint="stop the running replan")
-        progress = server.gui.add_progress_bar(0.0, animated=False)
-        status = server.gui.add_markdown(status_markdown(state.replan))
+    planner0 = next((k for k, v in PLANNERS.items() if v == session.options.optimizer), "scenario's own")
+    with server.gui.add_folder("What-if") as folder:
+        applied = server.gui.add_markdown("", order=8.0)
+        progress = server.gui.add_progress_bar(0.0, animated=False, order=11.0)
+        status = server.gui.add_markdown(status_markdown(state.replan), order=12.0)
+
+    def per_tab(build: Any, action: str | None = "what-if", **kwargs: Any) -> TabElement:
+        return tabs.add(folder, build, action=action, **kwargs)
+
+    def text(label: str, value: str, hint: str, order: float) -> TabElement:
+        return per_tab(lambda g: g.add_text(label, value, hint=hint, order=order), value=value)
+
+    def dropdown(label: str, options: list[str], value: str, order: float) -> TabElement:
+        build = lambda g: g.add_dropdown(label, options, initial_value=value, order=order)  # noqa: E731
+        return per_tab(build, mirror=True, value=value)
+
+    eta = text(LABELS["eta_h"], fmt(c.eta_h), "arrival time after departure (h)", 1.0)
+    speed_min = text(LABELS["speed_min_kn"], fmt(c.speed_min_kn), "knots", 2.0)
+    speed_max = text(LABELS["speed_max_kn"], fmt(c.speed_max_kn), "knots", 3.0)
+    planner = dropdown("Planner", list(PLANNERS), planner0, 4.0)
+    budget = text(LABELS["time_budget_s"], "60", "speed optimiser time budget (s, GA)", 5.0)
+    whale_model = dropdown("Whale model", list(WHALE_MODELS), "scenario's own", 6.0)
+    input_status = per_tab(lambda g: g.add_markdown("", order=7.0), action=None)
+    replan = per_tab(
+        lambda g: g.add_button(
+            "Replan", color="green", hint="plan the voyage with these settings", order=9.0
+        ),
+        action="replan",
+    )
+    cancel = per_tab(
+        lambda g: g.add_button("Cancel", color="red", disabled=True, hint="stop the running replan",
+                               order=10.0),
+        action="cancel", disabled=True,
+    )  # fmt: skip
     panel = WhatIfPanel(
         eta, speed_min, speed_max, planner, budget, whale_model, input_status, applied, replan, cancel,
         progress, status,
@@ -126,97 +150,120 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     fields = {"eta_h": eta, "speed_min_kn": speed_min, "speed_max_kn": speed_max}
     texts = {**fields, "time_budget_s": budget}
     lock = threading.Lock()
-    timer: list[threading.Timer | None] = [None]
-    last_client: list[int | None] = [None]
+    timers: dict[int | None, threading.Timer] = {}
+
+    def chosen_options() -> tuple[str | None, str | None]:
+        return PLANNERS[planner.value], WHALE_MODELS[whale_model.value]
 
     def show_applied() -> None:
-        optimizer = PLANNERS[planner.value] or (
+        optimizer, motion = chosen_options()
+        optimizer = optimizer or (
             state.scenario.optimizer.speed_optimizer if state.scenario is not None else None
         )
-        motion = WHALE_MODELS[whale_model.value] or (
-            state.scenario.whales.motion if state.scenario is not None else None
-        )
+        motion = motion or (state.scenario.whales.motion if state.scenario is not None else None)
         plan = state.plan if session.mode != "replay" else None
         applied.content = applied_markdown(plan, state.constraints, optimizer, motion)
 
+    def show_value(name: str, element: TabElement, value: float) -> None:
+        """``value`` in every tab's field ``name``, unless that field already reads it (as typed)."""
+        with tabs.lock:
+            element.props["value"] = fmt(value)  # what tabs that connect later show
+        for _cid, handle in element.items():
+            if read_number(name, str(handle.value))[0] != value:
+                handle.value = fmt(value)
+
     def show_constraints(_topic: str, new: Any) -> None:
-        """A change of the shared constraints: show it, unless the field already reads that value."""
+        """A change of the shared constraints: show it in every tab."""
         if new is not None:
-            read = read_what_if({k: h.value for k, h in fields.items()})
-            for name, handle in fields.items():
-                value = float(getattr(new, name))
-                if read.values.get(name) != value:
-                    handle.value = fmt(value)
+            for name, element in fields.items():
+                show_value(name, element, float(getattr(new, name)))
         show_applied()
 
-    def apply_fields() -> str:
-        """Read every field; apply the constraints that changed (together). Why not, if refused."""
+    def apply_fields(client: int | None) -> str:
+        """Read tab ``client``'s fields; apply the constraints that changed (together); why not, if not."""
         with lock:
-            if timer[0] is not None:
-                timer[0].cancel()
-                timer[0] = None
-        read = read_what_if({k: h.value for k, h in texts.items()})
-        input_status.content = input_markdown(read.message)
+            timer = timers.pop(client, None)
+        if timer is not None:
+            timer.cancel()
+        read = read_what_if({k: str(h.value_of(client)) for k, h in texts.items()})
+        status_copy = input_status.of(client)
+        if status_copy is not None:
+            status_copy.content = input_markdown(read.message)
         if not read.ok:
             return read.message
-        session.options.time_budget_s = read.values["time_budget_s"]
+        o = session.options
+        session.set_options(client, optimizer=o.optimizer, whale_motion=o.whale_motion,
+                            time_budget_s=read.values["time_budget_s"])  # fmt: skip
+        show_value("time_budget_s", budget, read.values["time_budget_s"])
         current = state.constraints
         if current is None:
             return ""
         changes = {n: v for n, v in read.values.items() if n in fields and v != float(getattr(current, n))}
-        if changes and not session.set_constraints(last_client[0], **changes):
+        if changes and not session.set_constraints(client, **changes):
             return "the shared state refused the change"
         show_applied()
         return ""
 
+    def settled(client: int | None) -> None:
+        try:
+            apply_fields(client)
+        except AccessDenied as exc:  # signed out while typing
+            tabs.notify(client, "Viewer", str(exc))
+
     def on_field(event: viser.GuiEvent) -> None:
-        if event.client is None:  # our own update from the state
-            return
-        last_client[0] = event.client.client_id
+        client = event.client_id
         with lock:  # typing sends every keystroke: apply once the value has settled
-            if timer[0] is not None:
-                timer[0].cancel()
-            timer[0] = threading.Timer(SETTLE_S, apply_fields)
-            timer[0].daemon = True
-            timer[0].start()
+            if client in timers:
+                timers[client].cancel()
+            timers[client] = threading.Timer(SETTLE_S, settled, args=(client,))
+            timers[client].daemon = True
+            timers[client].start()
 
-    for handle in texts.values():
-        handle.on_update(on_field)
+    for element in texts.values():
+        element.on_update(on_field)
 
-    def sync_options() -> None:
-        session.options.optimizer = PLANNERS[planner.value]  # type: ignore[assignment]
-        session.options.whale_motion = WHALE_MODELS[whale_model.value]  # type: ignore[assignment]
-        read = read_what_if({"time_budget_s": budget.value})
-        if read.ok:
-            session.options.time_budget_s = read.values["time_budget_s"]
+    def sync_options(client: int | None = None) -> None:
+        optimizer, motion = chosen_options()
+        read = read_what_if({"time_budget_s": str(budget.value_of(client))})
+        session.set_options(
+            client, optimizer=optimizer, whale_motion=motion,  # type: ignore[arg-type]
+            time_budget_s=read.values.get("time_budget_s"),
+        )  # fmt: skip
         show_applied()
 
     def on_option(event: viser.GuiEvent) -> None:
-        sync_options()
-        if event.client is not None:
-            session.audit.record(
-                event.client.client_id, "what-if", "applied",
-                f"planner {planner.value}, whale model {whale_model.value}",
-            )  # fmt: skip
+        try:
+            sync_options(event.client_id)
+        except AccessDenied as exc:
+            tabs.notify(event.client_id, "Viewer", str(exc))
+            return
+        session.audit.record(
+            event.client_id, "what-if", "applied", f"planner {planner.value}, whale model {whale_model.value}"
+        )
 
-    for handle in (planner, whale_model):
-        handle.on_update(on_option)
+    for element in (planner, whale_model):
+        element.on_update(on_option)
 
     @replan.on_click
     def _(event: viser.GuiEvent) -> None:
-        client = event.client.client_id if event.client is not None else None
-        last_client[0] = client
-        problem = apply_fields()
-        if problem:
-            session.audit.record(client, "replan", "refused", problem)
-            state.notify("error", f"not replanned: {problem}")
-            return
-        sync_options()
-        session.replan(reason="Replan", client=client)
+        client = event.client_id
+        try:
+            problem = apply_fields(client)
+            if problem:
+                session.audit.record(client, "replan", "refused", problem)
+                state.notify("error", f"not replanned: {problem}")
+                return
+            sync_options(client)
+            session.replan(reason="Replan", client=client)
+        except AccessDenied as exc:
+            tabs.notify(client, "Viewer", str(exc))
 
     @cancel.on_click
     def _(event: viser.GuiEvent) -> None:
-        session.cancel_replan(event.client.client_id if event.client is not None else None)
+        try:
+            session.cancel_replan(event.client_id)
+        except AccessDenied as exc:
+            tabs.notify(event.client_id, "Viewer", str(exc))
 
     def show_status(_topic: str, st: ReplanStatus) -> None:
         running = st.state == "running"
@@ -231,7 +278,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
 
     def show_scenario(_topic: str, sc: Any) -> None:
         if sc is not None:
-            budget.value = fmt(float(sc.optimizer.time_budget_s))
+            show_value("time_budget_s", budget, float(sc.optimizer.time_budget_s))
             sync_options()
 
     state.subscribe("constraints", show_constraints)

@@ -3,8 +3,10 @@
 :class:`ConsoleApp` starts the server, builds the scene
 (:class:`~scene.layers.SceneLayers`), installs every panel of
 :data:`PANELS` (each module's ``install(server, app)``) and shows the
-state's notices as notifications in every open tab. GUI elements belong to
-the server, not to a tab, so every tab sees and edits the same state.
+state's notices as notifications in every open tab. Displays belong to the
+server, so every tab sees the same state; the inputs that change it are
+built per tab (:class:`~panels.per_client.TabInputs`, :attr:`ConsoleApp.tabs`)
+so that a viewer's tab has them disabled (``mute serve --token-file``).
 """
 
 from __future__ import annotations
@@ -22,12 +24,14 @@ import viser
 from mute_console.console.session import ConsoleSession
 from mute_console.console.timeline import Timeline
 from mute_console.sim.state import Notice
+from panels.per_client import TabInputs
 from scene.layers import SceneLayers
 
 log = logging.getLogger(__name__)
 
 PANELS: tuple[str, ...] = (
     "panels.legend",
+    "panels.access",
     "panels.scenario",
     "panels.what_if",
     "panels.timeline",
@@ -84,6 +88,7 @@ class ConsoleApp:
             self.server, session, exaggeration=exaggeration, bathymetry_stride=bathymetry_stride
         )
         self.timeline = Timeline(session)
+        self.tabs = TabInputs(self.server, session.access, session.audit)
         self.notices: list[Notice] = []
         self._lock = threading.Lock()
         self.panels: dict[str, Any] = {}

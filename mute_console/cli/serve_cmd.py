@@ -1,7 +1,9 @@
 """``mute serve``: the operator console in the browser (viser), on one scenario, a recording or a live twin.
 
-Binds to 127.0.0.1 by default; any other address prints a warning (the
-console has no authentication). The scenario's plan is taken from the plan
+Binds to 127.0.0.1 by default; any other address prints a warning.
+``--token-file F`` makes every tab a viewer until it signs in with the
+token in F (the Access panel; see docs/console.md, "Access"): viewers
+watch and scrub, operators change what-if settings and replan. The scenario's plan is taken from the plan
 cache or planned in the background while the console is already up
 (progress in the What-if panel). ``--replay`` shows a recording, ``--live``
 runs the twin in real time, ``--ros`` also serves it over ROS 2. Runs until
@@ -54,18 +56,28 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="live: simulated s per wall s (default 60)",
     )  # fmt: skip
     parser.add_argument("--no-plan-cache", action="store_true", help="always plan, never reuse a stored plan")
+    parser.add_argument(
+        "--token-file", default=None, metavar="F",
+        help="file holding the operator token: tabs without it are viewers (watch and scrub only)",
+    )  # fmt: skip
     add_tl_flags(parser)
     add_json_flag(parser)
     parser.set_defaults(func=_serve)
 
 
-def check_host(host: str) -> str | None:
-    """The warning to print for ``host`` (None for a loopback address)."""
+def check_host(host: str, token: bool = False) -> str | None:
+    """The warning to print for ``host`` (None for a loopback address); ``token``: --token-file is set."""
     if host in LOCAL_HOSTS:
         return None
+    if token:
+        return (
+            f"binding to {host}: anyone who can reach this machine can watch the voyage; changing it needs "
+            "the operator token, which travels as plain text over HTTP (use an SSH tunnel or a TLS proxy "
+            "on networks you do not trust)"
+        )
     return (
         f"binding to {host}: the console has no authentication; anyone who can reach this machine "
-        "can see and change the voyage"
+        "can see and change the voyage (--token-file makes them viewers)"
     )
 
 
@@ -100,6 +112,13 @@ def _serve(args: argparse.Namespace) -> int:
     from mute_console.errors import MuteError
     from mute_console.paths import SCENARIOS_DIR
 
+    token = None
+    if args.token_file is not None:
+        from mute_console.console.access import read_token_file
+
+        token, notes = read_token_file(args.token_file)
+        for note in notes:
+            print(f"warning: {note}", file=sys.stderr)
     check_bind(args.host)
     if args.replay is not None and (args.live or args.ros):
         raise MuteError("--replay shows a recording; it cannot be combined with --live or --ros")
@@ -109,10 +128,11 @@ def _serve(args: argparse.Namespace) -> int:
 
         check_real_time_factor(args.real_time_factor)
     scenario_path = Path(args.scenario) if args.scenario else SCENARIOS_DIR / "C1M2.yaml"
-    warning = check_host(args.host)
+    warning = check_host(args.host, token=token is not None)
     if warning:
         print(f"warning: {warning}", file=sys.stderr)
 
+    from mute_console.console.access import Access
     from mute_console.console.plan_cache import PlanCache
     from mute_console.console.session import ConsoleSession
     from mute_console.data.environment import load_environment
@@ -125,7 +145,9 @@ def _serve(args: argparse.Namespace) -> int:
         check_against_environment(scenario, env)
     depth = scenario.environment.source_depth_m if scenario is not None else 6.0
     field = tl_field_from_args(args, depth)
-    session = ConsoleSession(env=env, field=field, plan_cache=None if args.no_plan_cache else PlanCache())
+    session = ConsoleSession(
+        env=env, field=field, plan_cache=None if args.no_plan_cache else PlanCache(), access=Access(token)
+    )
     session.options.optimizer = args.optimizer
 
     plan: Any = None
@@ -162,13 +184,18 @@ def _serve(args: argparse.Namespace) -> int:
             "scenario": session.state.scenario.name if session.state.scenario is not None else None,
             "replay": args.replay,
             "propagation": field.name,
+            "access": "operator token" if token is not None else "open",
         }
         if app.port != args.port:
             print(f"warning: port {args.port} is busy; the console uses port {app.port}", file=sys.stderr)
         if args.json:
             print_json(info)
         else:
-            print(f"MUTE console on {app.url} ({session.mode} mode, propagation {field.name}); Ctrl-C stops")
+            access = (
+                "viewers until signed in with the token" if token is not None else "every tab an operator"
+            )
+            print(f"MUTE console on {app.url} ({session.mode} mode, propagation {field.name}, {access}); "
+                  "Ctrl-C stops")  # fmt: skip
         sys.stdout.flush()
         while True:
             time.sleep(1.0)

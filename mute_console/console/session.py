@@ -16,7 +16,10 @@ ROS 2 bridge and the simulation share) and adds what the console needs:
 * the result series and route lines the results panel and the scene draw;
 * the plan history (:class:`~mute_console.console.history.PlanHistory`)
   and the audit trail (:class:`~mute_console.console.audit.AuditLog`) of
-  every replan, cancel, what-if change and replay load, with its client.
+  every replan, cancel, what-if change and replay load, with its client;
+* who may change it (:class:`~mute_console.console.access.Access`): every
+  change a tab asks for is checked here, so a viewer is refused whatever
+  its browser sends (:class:`~mute_console.console.access.AccessDenied`).
 
 Nothing here imports viser.
 """
@@ -35,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
+from mute_console.console.access import Access, AccessDenied
 from mute_console.console.audit import AuditLog, Client, client_name
 from mute_console.console.history import PlanHistory
 from mute_console.console.plan_cache import PlanCache
@@ -108,8 +112,10 @@ class ConsoleSession:
         field: TransmissionLossField | None = None,
         plan_cache: PlanCache | None = None,
         which: Which = "optimal",
+        access: Access | None = None,
     ) -> None:
         self.state = state or TwinState()
+        self.access = access or Access()
         self.env = env or load_environment()
         self.field = field or field_by_name("auto")
         self.options = PlannerOptions()
@@ -146,6 +152,14 @@ class ConsoleSession:
             except Exception:
                 log.exception("console voyage listener failed")
 
+    def authorize(self, client: Client, action: str) -> None:
+        """AccessDenied (and an audit line) unless ``client`` may take ``action`` (see ``access``)."""
+        try:
+            self.access.check(client, action)
+        except AccessDenied as exc:
+            self.audit.record(client, action, "refused", str(exc))
+            raise
+
     # ------------------------------------------------------------ scenario
     def open_scenario(
         self,
@@ -157,6 +171,7 @@ class ConsoleSession:
         client: Client = None,
     ) -> Scenario:
         """Show a scenario (file or object), optionally with another whale count/seed; plan it if ``plan``."""
+        self.authorize(client, "scenario")
         sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
         if whale_count is not None or whale_seed is not None:
             sc = scenario_with(sc, WhatIf(whale_count=whale_count, whale_seed=whale_seed))
@@ -184,6 +199,7 @@ class ConsoleSession:
         a scenario planned before)."""
         from mute_console.paths import SCENARIOS_DIR
 
+        self.authorize(client, "scenario")
         if self.scenario_file is not None and self.scenario_file[0].is_file():
             path, count, seed = self.scenario_file
             sc = load_scenario(path)
@@ -217,7 +233,11 @@ class ConsoleSession:
 
     # ------------------------------------------------------------- planning
     def replan(self, reason: str = "gui", client: Client = None) -> bool:
-        """Plan the what-if scenario in the background (live: ask the simulation); False if refused."""
+        """Plan the what-if scenario in the background (live: ask the simulation); False if refused.
+
+        AccessDenied if ``client`` is a viewer.
+        """
+        self.authorize(client, "replan")
         who = client_name(client)
         label = f"{reason}, {who}" if client is not None else reason
         if self.mode == "replay":
@@ -250,6 +270,7 @@ class ConsoleSession:
 
     def cancel_replan(self, client: Client = None) -> bool:
         """Stop the running replan at once (the previous plan stays); False if none runs."""
+        self.authorize(client, "cancel")
         running = self.replanner.running_reason
         ok = self.replanner.cancel()
         self.audit.record(client, "cancel", "done" if ok else "nothing to cancel", running)
@@ -258,8 +279,9 @@ class ConsoleSession:
     def set_constraints(self, client: Client = None, **changes: float) -> bool:
         """Change ETA (h) / speed bounds (kn) in the shared state; a bad value is a notice, not a change.
 
-        A failed request's status clears once the constraints change again.
+        A failed request's status clears once the constraints change again. AccessDenied for a viewer.
         """
+        self.authorize(client, "what-if")
         words = {k: FIELD_WORDS.get(k, (k, "", "")) for k in changes}
         detail = ", ".join(f"{words[k][0]} {v:g} {words[k][1]}".strip() for k, v in changes.items())
         try:
@@ -272,6 +294,28 @@ class ConsoleSession:
         if self.state.replan.state == "failed":
             self.state.set_replan(ReplanStatus("idle", 0.0, "settings changed: press Replan", ""))
         return True
+
+    def set_options(
+        self,
+        client: Client = None,
+        *,
+        optimizer: Optimizer | None = None,
+        whale_motion: WhaleMotion | None = None,
+        time_budget_s: float | None = None,
+    ) -> None:
+        """Set the planner options (None: the scenario's own; a budget of None keeps the current one)."""
+        self.authorize(client, "what-if")
+        self.options.optimizer = optimizer
+        self.options.whale_motion = whale_motion
+        if time_budget_s is not None:
+            self.options.time_budget_s = time_budget_s
+
+    def pin_plan(self, client: Client = None) -> Any:
+        """Pin the current plan in the history (MuteError if there is none)."""
+        self.authorize(client, "pin")
+        record = self.history.pin()
+        self.audit.record(client, "pin", "done", f"plan {record.number}")
+        return record
 
     def _on_replan_status(self, _topic: str, status: ReplanStatus) -> None:
         if status.state in ("done", "failed") and status.reason:
@@ -307,6 +351,7 @@ class ConsoleSession:
     # ------------------------------------------------------------- replay
     def open_recording(self, path: str | Path, client: Client = None) -> RecordedVoyage:
         """Show a recording: the recorded ship, whales, levels and SEL (``mute serve --replay``)."""
+        self.authorize(client, "replay")
         try:
             voyage = RecordedVoyage.from_file(path)
         except MuteError as exc:

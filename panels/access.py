@@ -27,7 +27,8 @@ log = logging.getLogger(__name__)
 
 SESSION_KEY = "mute-operator-session"
 """The browser localStorage key of a signed-in tab's session key."""
-RESUME_TIMEOUT_S = 5.0
+RESUME_TIMEOUT_S = 120.0
+"""How long a new tab's browser may take to answer for its session key (it loads the scene first)."""
 
 VIEWER_TEXT = (
     "**Viewer**: you can watch, scrub the timeline and change your own view. "
@@ -77,7 +78,8 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> AccessPanel | None:
         show(cid, access.role(cid))
         try:
             key = client.local_storage.get_item(SESSION_KEY, timeout=RESUME_TIMEOUT_S)
-        except (RuntimeError, TimeoutError):
+        except (RuntimeError, TimeoutError) as exc:  # closed, storage blocked, or too slow: stays a viewer
+            log.info("tab %s: no session key (%s)", cid, exc)
             return
         if key and access.resume(cid, key):
             session.audit.record(cid, "sign-in", "resumed", "session key kept by this browser")

@@ -12,8 +12,15 @@ shared folder, by :class:`TabInputs`:
 * an event from a tab whose role does not allow the element's action (a
   crafted message: the browser does not send events of disabled inputs)
   is refused: the copy is set back, the tab gets a notification, the audit
-  trail a line; the session refuses it again on its own
+  trail a line (at most one of each per tab and action every
+  :data:`REFUSAL_INTERVAL_S`); the session refuses it again on its own
   (:meth:`~mute_console.console.session.ConsoleSession.authorize`);
+* a tab's events on one element reach the callbacks at most every
+  :data:`EVENT_INTERVAL_S`, the last one winning (callbacks read the copy's
+  value when they run). The events are booked on viser's event loop and the
+  callbacks run in one thread (:class:`Later`), so a tab that floods the
+  server with updates costs one callback per element per interval, not a
+  thread-pool task per message;
 * what code sets on a :class:`TabElement` (``value``, ``disabled``,
   ``options``...) goes to every copy and to the copies of tabs that
   connect later; it does not call the element's callbacks (only a tab's
@@ -25,12 +32,16 @@ on every connection).
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import logging
 import threading
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Hashable
 from typing import Any
 
 import viser
+from viser._messages import GuiUpdateMessage
 
 from mute_console.console.access import Access, Role
 from mute_console.console.audit import Client
@@ -39,6 +50,115 @@ log = logging.getLogger(__name__)
 
 Build = Callable[[viser.GuiApi], Any]
 """Makes one copy of an element with a tab's ``client.gui`` (``lambda gui: gui.add_text(...)``)."""
+
+EVENT_INTERVAL_S = 0.1
+"""A tab's events on one element are handled at most this often (s); the last one wins."""
+REFUSAL_INTERVAL_S = 5.0
+"""At most one refusal notification and audit line per tab and action this often (s)."""
+FLOOD_RATE_PER_S = 200.0
+FLOOD_BURST = 600.0
+"""A tab may send GUI updates at :data:`FLOOD_RATE_PER_S` on average with bursts of
+:data:`FLOOD_BURST` (a slider drag sends about 60 a second); beyond that it is disconnected."""
+
+
+class FloodGuard:
+    """Counts one tab's GUI update messages on viser's event loop; a tab over its budget is disconnected.
+
+    viser reads every tab's messages on one event loop, so a tab that sends
+    updates as fast as its socket takes them (thousands a second) delays
+    every other tab's messages by seconds (``bench/bench_console_load.py``).
+    A token bucket (:data:`FLOOD_RATE_PER_S`, :data:`FLOOD_BURST`) lets any
+    person's use through; a script or a runaway page that exceeds it has its
+    connection closed (code 1008) and an audit line. A browser reconnects
+    as a new tab (a viewer, unless its session key signs it in again).
+    """
+
+    def __init__(self, hub: TabInputs, client: viser.ClientHandle) -> None:
+        self.hub = hub
+        self.client_id = client.client_id
+        self.tokens = FLOOD_BURST
+        self.stamp = time.monotonic()
+        self.count = 0
+        self.tripped = False
+        client._websock_connection.register_handler(GuiUpdateMessage, self._on_update)
+
+    async def _on_update(self, _client_id: int, _message: Any) -> None:
+        now = time.monotonic()
+        self.tokens = min(FLOOD_BURST, self.tokens + (now - self.stamp) * FLOOD_RATE_PER_S)
+        self.stamp = now
+        self.tokens -= 1.0
+        self.count += 1
+        if self.tokens >= 0.0 or self.tripped:
+            return
+        self.tripped = True
+        self.hub.disconnect(self.client_id, f"flooded the console: {self.count} GUI messages")
+
+
+class Later:
+    """One thread running delayed calls by key: a new call for a key replaces its pending one."""
+
+    def __init__(self, name: str = "mute-tab-events") -> None:
+        self._cond = threading.Condition()
+        self._calls: dict[Hashable, tuple[float, Callable[[], None]]] = {}
+        self._heap: list[tuple[float, int, Hashable]] = []
+        self._seq = itertools.count()
+        self._closed = False
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def call(self, key: Hashable, when: float, fn: Callable[[], None]) -> None:
+        """Run ``fn`` at monotonic time ``when`` (replacing ``key``'s pending call)."""
+        with self._cond:
+            self._calls[key] = (when, fn)
+            heapq.heappush(self._heap, (when, next(self._seq), key))
+            self._cond.notify()
+
+    def replace(self, key: Hashable, fn: Callable[[], None]) -> bool:
+        """Swap the function of ``key``'s pending call, keeping its time; False if none is pending."""
+        with self._cond:
+            if key not in self._calls:
+                return False
+            self._calls[key] = (self._calls[key][0], fn)
+            return True
+
+    def cancel(self, key: Hashable) -> None:
+        with self._cond:
+            self._calls.pop(key, None)
+
+    def cancel_where(self, predicate: Callable[[Hashable], bool]) -> None:
+        with self._cond:
+            for key in [k for k in self._calls if predicate(k)]:
+                del self._calls[key]
+
+    def close(self) -> None:
+        with self._cond:
+            self._closed = True
+            self._calls.clear()
+            self._cond.notify()
+        self._thread.join(5.0)
+
+    def _stale(self, entry: tuple[float, int, Hashable]) -> bool:
+        call = self._calls.get(entry[2])
+        return call is None or call[0] != entry[0]
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while not self._closed:
+                    now = time.monotonic()
+                    while self._heap and self._stale(self._heap[0]):
+                        heapq.heappop(self._heap)  # replaced or cancelled
+                    if self._heap and self._heap[0][0] <= now:
+                        _when, _seq, key = heapq.heappop(self._heap)
+                        _t, fn = self._calls.pop(key)
+                        break
+                    self._cond.wait(self._heap[0][0] - now if self._heap else None)
+                else:
+                    return
+            try:
+                fn()
+            except Exception:
+                log.exception("delayed console call failed")
 
 
 class TabElement:
@@ -121,16 +241,19 @@ class TabElement:
             self._hook(handle, kind, callback)
 
     def _hook(self, handle: Any, kind: str, callback: Callable[[viser.GuiEvent], None]) -> None:
-        def guarded(event: viser.GuiEvent) -> None:
+        def handle_event(event: viser.GuiEvent) -> None:
             cid = event.client_id
-            if cid is None:  # our own update (``value`` set by code): not a tab's request
-                return
             if self.action is not None and not self.hub.access.allows(cid, self.action):
                 self.hub.refuse(event, self)
                 return
             if self.mirror and kind == "update":
                 self._mirror(cid, handle.value)
             callback(event)
+
+        async def guarded(event: viser.GuiEvent) -> None:  # on viser's event loop: only books the call
+            if event.client_id is None:  # our own update (``value`` set by code): not a tab's request
+                return
+            self.hub.throttle((id(self), id(callback), event.client_id), lambda: handle_event(event))
 
         (handle.on_click if kind == "click" else handle.on_update)(guarded)
 
@@ -176,6 +299,15 @@ class TabElement:
             self._apply(cid, handle, {"disabled": self.disabled})
 
 
+def _of_tab(key: Hashable, cid: int) -> bool:
+    """Is ``key`` a pending call of tab ``cid`` (a throttled event, or a debounce keyed ``(name, cid)``)?"""
+    if not isinstance(key, tuple):
+        return False
+    if len(key) == 3:
+        return key[2] == cid
+    return len(key) == 2 and key[0] == "debounce" and isinstance(key[1], tuple) and key[1][-1:] == (cid,)
+
+
 class TabInputs:
     """The per-tab elements of one console (see the module doc); thread-safe."""
 
@@ -188,6 +320,10 @@ class TabInputs:
         self.clients: dict[int, viser.ClientHandle] = {}
         self._gone: set[int] = set()
         self._on_tab: list[Callable[[viser.ClientHandle], None]] = []
+        self.later = Later()
+        self._handled: dict[tuple[int, int, int], float] = {}
+        self._tlock = threading.Lock()
+        self._refused: dict[tuple[int, str], tuple[float, int]] = {}
         server.on_client_connect(self._connect)
         server.on_client_disconnect(self._disconnect)
         access.on_change(self._role_changed)
@@ -240,6 +376,34 @@ class TabInputs:
         except Exception:
             log.debug("notification to tab %s failed", client, exc_info=True)
 
+    def throttle(self, key: tuple[int, int, int], fn: Callable[[], None]) -> None:
+        """Run ``fn`` in the :attr:`later` thread, at most once per :data:`EVENT_INTERVAL_S` for ``key``.
+
+        Called on viser's event loop for every event a tab sends, so it only
+        books the call: the last ``fn`` booked within an interval is the one run.
+        """
+        if self.later.replace(key, fn):
+            return
+        now = time.monotonic()
+        with self._tlock:
+            last = self._handled.get(key)
+        when = now if last is None or now - last >= EVENT_INTERVAL_S else last + EVENT_INTERVAL_S
+
+        def run() -> None:
+            with self._tlock:
+                self._handled[key] = time.monotonic()
+            fn()
+
+        self.later.call(key, when, run)
+
+    def debounce(self, key: Hashable, delay_s: float, fn: Callable[[], None]) -> None:
+        """Run ``fn`` ``delay_s`` after the last call for ``key`` (typing settles)."""
+        self.later.call(("debounce", key), time.monotonic() + delay_s, fn)
+
+    def cancel(self, key: Hashable) -> None:
+        """Drop ``key``'s pending :meth:`debounce` call."""
+        self.later.cancel(("debounce", key))
+
     def refuse(self, event: viser.GuiEvent, element: TabElement) -> None:
         """A tab used an element its role does not allow: set its copy back, tell it, audit it."""
         cid = event.client_id
@@ -248,9 +412,40 @@ class TabInputs:
             element._apply(cid, handle, {"value": element.value} if element.value is not None else {})
             element._role_changed(cid)
         action = element.action or ""
+        now = time.monotonic()
+        with self.lock:
+            at, suppressed = self._refused.get((cid, action), (-REFUSAL_INTERVAL_S, 0))
+            if now - at < REFUSAL_INTERVAL_S:
+                self._refused[(cid, action)] = (at, suppressed + 1)
+                return
+            self._refused[(cid, action)] = (now, 0)
+        more = f" (and {suppressed} more since the last)" if suppressed else ""
         if self.audit is not None:
-            self.audit.record(cid, action, "refused", self.access.refusal(action))
+            self.audit.record(cid, action, "refused", self.access.refusal(action) + more)
         self.notify(cid, "Viewer", self.access.refusal(action))
+
+    def disconnect(self, client: int, why: str) -> None:
+        """Close tab ``client``'s connection (from viser's event loop) and say why in the audit trail.
+
+        viser has no public call to drop one tab: this closes the websocket of
+        its (private) server, and only logs if that is not there.
+        """
+        import asyncio
+
+        live = getattr(getattr(self.server, "_websock_server", None), "_live_connections", None)
+        connection = live.get(client) if isinstance(live, dict) else None
+        if connection is not None:
+            asyncio.get_running_loop().create_task(connection.close(1008, "too many GUI messages"))
+        outcome = "disconnected" if connection is not None else "could not be disconnected"
+        log.warning("tab %s %s: %s", client, outcome, why)
+        if self.audit is not None:
+            audit = self.audit
+            record = lambda: audit.record(client, "flood", outcome, why)  # noqa: E731
+            self.later.call(("flood", client), time.monotonic(), record)
+
+    def close(self) -> None:
+        """Stop the delayed calls."""
+        self.later.close()
 
     # ------------------------------------------------------------------- tabs
     def _safe_copy(self, element: TabElement, client: viser.ClientHandle) -> None:
@@ -265,6 +460,10 @@ class TabInputs:
                 self._gone.discard(client.client_id)
                 return
             self.clients[client.client_id] = client
+            try:
+                FloodGuard(self, client)
+            except Exception:  # a viser without per-connection handlers: no flood guard
+                log.warning("no flood guard for tab %s", client.client_id, exc_info=True)
             for element in self.elements:
                 self._safe_copy(element, client)
             callbacks = list(self._on_tab)
@@ -280,6 +479,13 @@ class TabInputs:
                 self._gone.add(client.client_id)
             for element in self.elements:
                 element.copies.pop(client.client_id, None)
+            cid = client.client_id
+            with self._tlock:
+                for key in [k for k in self._handled if k[2] == cid]:
+                    del self._handled[key]
+            for key in [k for k in self._refused if k[0] == cid]:
+                del self._refused[key]
+        self.later.cancel_where(lambda k: _of_tab(k, cid))
         self.access.forget(client.client_id)
 
     def _role_changed(self, client: Client, _role: Role) -> None:

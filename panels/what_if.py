@@ -17,7 +17,6 @@ shows in every tab.
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -149,8 +148,6 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
 
     fields = {"eta_h": eta, "speed_min_kn": speed_min, "speed_max_kn": speed_max}
     texts = {**fields, "time_budget_s": budget}
-    lock = threading.Lock()
-    timers: dict[int | None, threading.Timer] = {}
 
     def chosen_options() -> tuple[str | None, str | None]:
         return PLANNERS[planner.value], WHALE_MODELS[whale_model.value]
@@ -181,10 +178,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
 
     def apply_fields(client: int | None) -> str:
         """Read tab ``client``'s fields; apply the constraints that changed (together); why not, if not."""
-        with lock:
-            timer = timers.pop(client, None)
-        if timer is not None:
-            timer.cancel()
+        tabs.cancel(("what-if", client))
         read = read_what_if({k: str(h.value_of(client)) for k, h in texts.items()})
         status_copy = input_status.of(client)
         if status_copy is not None:
@@ -211,13 +205,8 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
             tabs.notify(client, "Viewer", str(exc))
 
     def on_field(event: viser.GuiEvent) -> None:
-        client = event.client_id
-        with lock:  # typing sends every keystroke: apply once the value has settled
-            if client in timers:
-                timers[client].cancel()
-            timers[client] = threading.Timer(SETTLE_S, settled, args=(client,))
-            timers[client].daemon = True
-            timers[client].start()
+        client = event.client_id  # typing sends every keystroke: apply once the value has settled
+        tabs.debounce(("what-if", client), SETTLE_S, lambda: settled(client))
 
     for element in texts.values():
         element.on_update(on_field)

@@ -127,6 +127,7 @@ class ConsoleApp:
     def close(self) -> None:
         """Stop the timeline, the overlay worker, any replan, the live twin and the server."""
         self.timeline.close()
+        self.tabs.close()
         self.scene.close()
         if self.live is not None:
             self.live.close()

@@ -254,9 +254,14 @@ def hammer(app: Any, minutes: float) -> dict[str, Any]:
         w.join()
     hammer_s = time.monotonic() - t0
     time.sleep(1.5)  # past the fields' settle time
+    t_wait = time.monotonic()
     session.replanner.wait(900.0)
+    while any(t.name == "mute-replan" for t in threading.enumerate()) and time.monotonic() - t_wait < 900.0:
+        time.sleep(0.5)  # cancelled replans finish their current stage, then drop their result
+    stragglers_s = time.monotonic() - t_wait
     time.sleep(2.0)
     checks = consistency(app, tabs)
+    checks["cancelled_replans_finished_within_s"] = stragglers_s
     audit = session.audit.entries()
     outcomes: dict[str, int] = {}
     for e in audit:
@@ -268,13 +273,22 @@ def hammer(app: Any, minutes: float) -> dict[str, Any]:
         tab.close()
     time.sleep(3.0)  # the closed tabs' callbacks finish
     threads_after = sorted(t.name for t in threading.enumerate())
-    checks["threads_same_as_before"] = threads_after == threads_before
+    pool = [n for n in threads_after if n.startswith("ThreadPoolExecutor-")]  # viser's, lazily up to 32
+    ours_before = [n for n in threads_before if not n.startswith("ThreadPoolExecutor-")]
+    ours_after = [n for n in threads_after if not n.startswith("ThreadPoolExecutor-")]
+    checks["threads_same_as_before"] = ours_after == ours_before and len(pool) <= 32
     checks["threads_before_after"] = [len(threads_before), len(threads_after)]
-    checks["new_threads"] = sorted(set(threads_after) - set(threads_before))
+    checks["viser_pool_threads_after"] = len(pool)
+    checks["other_threads_after"] = ours_after
+    checks["console_threads_alive"] = all(
+        any(t.name == name and t.is_alive() for t in threading.enumerate())
+        for name in ("mute-timeline", "mute-noise-overlay", "mute-tab-events")
+    )
     checks["ok"] = all(
         checks[k] for k in ("every_tab_shows_the_state_or_why_not", "replanner_idle", "status_not_running",
                             "buttons_match_status", "plan_present", "every_started_replan_ended_once",
-                            "threads_same_as_before")
+                            "threads_same_as_before", "console_threads_alive",
+                            "websocket_tabs_see_their_server_copies")
     )  # fmt: skip
     c = state.constraints
     return {
@@ -307,7 +321,7 @@ def consistency(app: Any, tabs: list[WsTab]) -> dict[str, Any]:
         note = status.content if status is not None else ""
         if read.ok:
             shows = all(read.values[k] == float(getattr(c, k)) for k in CONSTRAINTS)
-            shows = shows and read.values["time_budget_s"] == session.options.time_budget_s
+            shows = shows and read.values["time_budget_s"] == session.options.time_budget_s and not note
             verdict = "shows the state" if shows else "INCONSISTENT"
         else:
             verdict = "shows why not" if "not applied" in note else "INCONSISTENT"

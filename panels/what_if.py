@@ -170,10 +170,13 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
                 handle.value = fmt(value)
 
     def show_constraints(_topic: str, new: Any) -> None:
-        """A change of the shared constraints: show it in every tab."""
+        """A change of the shared constraints: show it in every tab (and what is still not applied there)."""
         if new is not None:
             for name, element in fields.items():
                 show_value(name, element, float(getattr(new, name)))
+            for cid, note in input_status.items():
+                read = read_what_if({k: str(h.value_of(cid)) for k, h in texts.items()})
+                note.content = input_markdown(read.message)
         show_applied()
 
     def apply_fields(client: int | None) -> str:

@@ -38,6 +38,17 @@ WhaleMotion = Literal["static", "linear", "ou"]
 ReplanCancelled = PlanCancelled
 """The operator cancelled a running replan (not an error: the previous plan stays)."""
 
+PLANNING = threading.Lock()
+"""Held by the one replan that plans at a time, in the whole process.
+
+Plans share the environment's prepared shapely/GEOS geometries (land, lanes,
+corridor), and GEOS prepared geometries are not thread-safe (libgeos/geos#825):
+two plans at once crashed the console with a segmentation fault under
+``bench/bench_console_load.py``. A cancelled replan still finishing its stage
+keeps the lock; the next one waits for it (and can itself be cancelled while
+waiting), however many were cancelled in between.
+"""
+
 
 @dataclass(frozen=True)
 class WhatIf:
@@ -228,10 +239,11 @@ class Replanner:
             self.state.set_replan(ReplanStatus("failed", 0.0, msg, reason))
             self.state.notify("error", f"replan failed, keeping the previous plan: {msg}")
 
-        if previous is not None and previous.is_alive():
+        if (previous is not None and previous.is_alive()) or PLANNING.locked():
             progress(0.0, "waiting for the cancelled replan to stop")
-            while previous.is_alive() and not cancel.is_set():
-                previous.join(0.1)
+        while not PLANNING.acquire(timeout=0.1):
+            if cancel.is_set():
+                return  # cancelled while waiting: cancel() already reported it
         from_cache = False
         try:
             if cancel.is_set():
@@ -259,6 +271,8 @@ class Replanner:
             log.exception("replan failed")
             fail(f"{type(exc).__name__}: {exc}")
             return
+        finally:
+            PLANNING.release()
         with self._lock:
             if cancel.is_set():
                 return  # cancelled while the last stage ran: drop the result

@@ -129,3 +129,45 @@ def test_cached_plan_is_used_by_the_replanner(tmp_path, env, field, scenario, pl
         assert s.state.plan.timings_s == plan.timings_s  # the stored plan, not a new one
     finally:
         s.close()
+
+
+def test_only_one_replan_plans_at_a_time_however_many_were_cancelled(env, field, plan: Plan) -> None:
+    """Cancel A (still in its stage), start and cancel B, start C: C waits for A, never plans beside it.
+
+    Plans share prepared GEOS geometries, which are not thread-safe: two at once crashed the console.
+    """
+    import threading
+    import time
+
+    from mute_console.console.replan import Replanner
+    from mute_console.sim.state import TwinState
+
+    state = TwinState()
+    state.set_scenario(plan.scenario)
+    active, most = [0], [0]
+    lock, release = threading.Lock(), threading.Event()
+
+    def slow_plan(*_args, **_kwargs) -> Plan:
+        with lock:
+            active[0] += 1
+            most[0] = max(most[0], active[0])
+        release.wait(30.0)  # a long stage that does not check for cancel
+        time.sleep(0.2)
+        with lock:
+            active[0] -= 1
+        return plan
+
+    replanner = Replanner(state, env, field, plan_fn=slow_plan)
+    assert replanner.start(plan.scenario, reason="A")
+    time.sleep(0.3)
+    assert replanner.cancel()
+    assert replanner.start(plan.scenario, reason="B")
+    time.sleep(0.3)
+    assert replanner.cancel()
+    assert replanner.start(plan.scenario, reason="C")
+    time.sleep(0.5)
+    assert state.replan.message == "waiting for the cancelled replan to stop"
+    release.set()
+    assert replanner.wait(60.0)
+    assert most[0] == 1
+    assert state.replan.state == "done" and state.replan.reason == "C" and state.plan is plan

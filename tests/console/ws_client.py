@@ -95,6 +95,8 @@ class WsTab:
         """Set the element labelled ``label`` to ``value`` (typing, choosing), as the browser does."""
         element = self.find(label, kind=kind)
         self.send("GuiUpdateMessage", uuid=element.uuid, updates={"value": value})
+        with self._lock:
+            element.value = value  # what the page's input now shows
         return element
 
     def click(self, label: str) -> Element:

@@ -38,6 +38,7 @@ import statistics
 import sys
 import threading
 import time
+import traceback
 from pathlib import Path
 from typing import Any
 
@@ -88,6 +89,7 @@ def slope(x: list[float], y: list[float]) -> float:
 
 
 def percentiles(values: list[float]) -> dict[str, float]:
+    """Count and p50/p95/p99/max (ms) of durations in s."""
     if not values:
         return {"n": 0}
     a = np.asarray(values) * 1000.0
@@ -119,7 +121,12 @@ class Health:
         class Counter(logging.Handler):
             def emit(self, record: logging.LogRecord) -> None:
                 if record.levelno >= logging.ERROR:
-                    health.error_records.append(f"{record.name}: {record.getMessage()}")
+                    text = f"{record.name}: {record.getMessage()}"
+                    if record.exc_info is not None and record.exc_info[1] is not None:
+                        exc = record.exc_info[1]
+                        where = traceback.extract_tb(exc.__traceback__)[-1]
+                        text += f": {type(exc).__name__}: {exc} ({Path(where.filename).name}:{where.lineno})"
+                    health.error_records.append(text)
 
         logging.getLogger().addHandler(Counter())
 
@@ -212,6 +219,7 @@ def _random_what_if(rng: random.Random) -> dict[str, str]:
 
 
 def hammer_tab(tab: WsTab, seconds: float, seed: int, counts: dict[str, int], stop: threading.Event) -> None:
+    """One tab's random what-if typing, planner switches, Replans and Cancels for ``seconds``."""
     rng = random.Random(seed)
     end = time.monotonic() + seconds
     while time.monotonic() < end and not stop.is_set():
@@ -467,7 +475,7 @@ def main() -> None:
     parser.add_argument("--round-trips", type=int_in(5, 10000), default=100,
                         help="flood: viewer scrubs measured, quiet and flooded")  # fmt: skip
     parser.add_argument("--flood-rates", default="100,1000,0",
-                        help="flood: messages/s of the flooding tab, comma-separated (0: none)")  # fmt: skip
+                        help="flood: the flooding tab's messages/s, comma-separated (0: no cap)")  # fmt: skip
     parser.add_argument("--skip", nargs="*", default=[], choices=("soak", "hammer", "flood"))
     parser.add_argument("--out", default=None, help="write the JSON result here")
     parser.add_argument("--json", action="store_true")

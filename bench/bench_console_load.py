@@ -52,10 +52,10 @@ from ws_client import WsTab  # noqa: E402
 from mute_console.acoustics.tl_field import field_by_name  # noqa: E402
 from mute_console.cli._args import int_in, positive  # noqa: E402
 from mute_console.console.access import Access  # noqa: E402
-from mute_console.console.plan_cache import PlanCache  # noqa: E402
 from mute_console.console.replan import plan_with_progress  # noqa: E402
 from mute_console.console.session import ConsoleSession  # noqa: E402
 from mute_console.data.environment import load_environment  # noqa: E402
+from mute_console.io.plan_cache import PlanCache  # noqa: E402
 from mute_console.paths import SCENARIOS_DIR  # noqa: E402
 from mute_console.scenario import load_scenario  # noqa: E402
 

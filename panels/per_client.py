@@ -209,6 +209,17 @@ class TabElement:
         for cid, handle in copies:
             self._apply(cid, handle, props)
 
+    def set_copy(self, client: Client, **props: Any) -> None:
+        """Set props on tab ``client``'s copy only (nothing if it has none, or it is closing)."""
+        handle = self.of(client)
+        if handle is not None and isinstance(client, int):
+            self._apply(client, handle, props)
+
+    @property
+    def options(self) -> Any:
+        """The shared options of a dropdown (None if code never set them)."""
+        return self.props.get("options")
+
     def of(self, client: Client) -> Any:
         """The copy of tab ``client`` (None if it has none)."""
         return self.copies.get(client) if isinstance(client, int) else None

@@ -10,20 +10,27 @@ shows here. A line under the fields says what the plan on screen was
 planned with, and marks the fields "not applied" while they differ from it.
 Replan runs in the background; Cancel stops it at once.
 
-The inputs and buttons are per tab (:mod:`panels.per_client`): each tab
-types into its own fields, disabled in a viewer's tab; what is applied
-shows in every tab.
+Speed orders: the operational limits of the speed profile (fastest change in
+kn per 10 min, minimum time between orders in min, maximum number of orders;
+an empty field is no limit), applied at Replan when "Limit speed orders" is
+ticked, and dropped when it is not (the paper's free profile). The DP meets
+them exactly, the GA by repair.
+
+The inputs and buttons, speed orders included, are per tab
+(:mod:`panels.per_client`): each tab types into its own fields, disabled in
+a viewer's tab; what is applied shows in every tab. Replan reads the speed
+orders of the tab that pressed it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import viser
 
 from mute_console.console.access import AccessDenied
-from mute_console.console.what_if_input import fmt, read_number, read_what_if
+from mute_console.console.what_if_input import fmt, read_number, read_speed_orders, read_what_if
 from mute_console.sim.state import Constraints, ReplanStatus
 from panels.per_client import TabElement
 
@@ -66,6 +73,14 @@ class WhatIfPanel:
     cancel: TabElement
     progress: viser.GuiProgressBarHandle
     status: viser.GuiMarkdownHandle
+    orders_on: TabElement | None = None
+    orders: dict[str, TabElement] | None = None
+
+
+def speed_orders_text(sc: Any) -> str:
+    """The scenario's speed-order limits in words."""
+    limits = sc.speed_constraints() if sc is not None else None
+    return limits.describe() if limits is not None else "free (as the paper)"
 
 
 def status_markdown(status: ReplanStatus) -> str:
@@ -94,6 +109,7 @@ def applied_markdown(plan: Any, c: Constraints | None, optimizer: str | None, mo
         ),
         "speed optimiser": (sc.optimizer.speed_optimizer.upper(), optimizer.upper() if optimizer else None),
         "whale model": (sc.whales.motion, motion),
+        "speed orders": (speed_orders_text(sc), None),
     }
     text = "plan on screen: " + ", ".join(f"{k} {v[0]}" for k, v in shown.items())
     pending = [f"{k} {v[1]}" for k, v in shown.items() if v[1] is not None and v[1] != v[0]]
@@ -109,15 +125,16 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     c = state.constraints or Constraints(12.0, 8.0, 16.0)
     planner0 = next((k for k, v in PLANNERS.items() if v == session.options.optimizer), "scenario's own")
     with server.gui.add_folder("What-if") as folder:
+        orders_folder = server.gui.add_folder("Speed orders", order=6.5)
         applied = server.gui.add_markdown("", order=8.0)
         progress = server.gui.add_progress_bar(0.0, animated=False, order=11.0)
         status = server.gui.add_markdown(status_markdown(state.replan), order=12.0)
 
-    def per_tab(build: Any, action: str | None = "what-if", **kwargs: Any) -> TabElement:
-        return tabs.add(folder, build, action=action, **kwargs)
+    def per_tab(build: Any, action: str | None = "what-if", where: Any = folder, **kwargs: Any) -> TabElement:
+        return tabs.add(where, build, action=action, **kwargs)
 
-    def text(label: str, value: str, hint: str, order: float) -> TabElement:
-        return per_tab(lambda g: g.add_text(label, value, hint=hint, order=order), value=value)
+    def text(label: str, value: str, hint: str, order: float, where: Any = folder) -> TabElement:
+        return per_tab(lambda g: g.add_text(label, value, hint=hint, order=order), where=where, value=value)
 
     def dropdown(label: str, options: list[str], value: str, order: float) -> TabElement:
         build = lambda g: g.add_dropdown(label, options, initial_value=value, order=order)  # noqa: E731
@@ -129,6 +146,26 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     planner = dropdown("Planner", list(PLANNERS), planner0, 4.0)
     budget = text(LABELS["time_budget_s"], "60", "speed optimiser time budget (s, GA)", 5.0)
     whale_model = dropdown("Whale model", list(WHALE_MODELS), "scenario's own", 6.0)
+    orders_on = per_tab(
+        lambda g: g.add_checkbox(
+            "Limit speed orders", False, hint="plan a profile the bridge can sail (applied at Replan)",
+            order=1.0,
+        ),
+        where=orders_folder, value=False,
+    )  # fmt: skip
+    orders = {
+        "max_change_kn_per_10min": text(
+            "Rate (kn per 10 min)", "1", "fastest speed change; empty: no limit", 2.0, orders_folder
+        ),
+        "min_interval_min": text(
+            "Min between orders (min)",
+            "30",
+            "hold each ordered speed this long; empty: none",
+            3.0,
+            orders_folder,
+        ),
+        "max_orders": text("Max orders", "8", "speed orders after departure; empty: any", 4.0, orders_folder),
+    }
     input_status = per_tab(lambda g: g.add_markdown("", order=7.0), action=None)
     replan = per_tab(
         lambda g: g.add_button(
@@ -143,7 +180,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     )  # fmt: skip
     panel = WhatIfPanel(
         eta, speed_min, speed_max, planner, budget, whale_model, input_status, applied, replan, cancel,
-        progress, status,
+        progress, status, orders_on, orders,
     )  # fmt: skip
 
     fields = {"eta_h": eta, "speed_min_kn": speed_min, "speed_max_kn": speed_max}
@@ -165,27 +202,25 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
         """``value`` in every tab's field ``name``, unless that field already reads it (as typed)."""
         with tabs.lock:
             element.props["value"] = fmt(value)  # what tabs that connect later show
-        for _cid, handle in element.items():
+        for cid, handle in element.items():
             if read_number(name, str(handle.value))[0] != value:
-                handle.value = fmt(value)
+                element.set_copy(cid, value=fmt(value))
 
     def show_constraints(_topic: str, new: Any) -> None:
         """A change of the shared constraints: show it in every tab (and what is still not applied there)."""
         if new is not None:
             for name, element in fields.items():
                 show_value(name, element, float(getattr(new, name)))
-            for cid, note in input_status.items():
+            for cid, _note in input_status.items():
                 read = read_what_if({k: str(h.value_of(cid)) for k, h in texts.items()})
-                note.content = input_markdown(read.message)
+                input_status.set_copy(cid, content=input_markdown(read.message))
         show_applied()
 
     def apply_fields(client: int | None) -> str:
         """Read tab ``client``'s fields; apply the constraints that changed (together); why not, if not."""
         tabs.cancel(("what-if", client))
         read = read_what_if({k: str(h.value_of(client)) for k, h in texts.items()})
-        status_copy = input_status.of(client)
-        if status_copy is not None:
-            status_copy.content = input_markdown(read.message)
+        input_status.set_copy(client, content=input_markdown(read.message))
         if not read.ok:
             return read.message
         o = session.options
@@ -214,6 +249,24 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     for element in texts.values():
         element.on_update(on_field)
 
+    def read_orders(client: int | None) -> tuple[dict[str, Any] | Literal["off"], str]:
+        """Tab ``client``'s speed orders as planner options ("off": unticked), and why they do not read."""
+        if not orders_on.value_of(client):
+            return "off", ""
+        values, problems = read_speed_orders({k: str(h.value_of(client)) for k, h in orders.items()})
+        return values, "; ".join(problems)
+
+    def on_orders(event: viser.GuiEvent) -> None:
+        """A tab changed its speed orders: say under its fields if they do not read (applied at Replan)."""
+        client = event.client_id
+        _values, problem = read_orders(client)
+        if not problem:
+            problem = read_what_if({k: str(h.value_of(client)) for k, h in texts.items()}).message
+        input_status.set_copy(client, content=input_markdown(problem))
+
+    for element in (orders_on, *orders.values()):
+        element.on_update(on_orders)
+
     def sync_options(client: int | None = None) -> None:
         optimizer, motion = chosen_options()
         read = read_what_if({"time_budget_s": str(budget.value_of(client))})
@@ -240,11 +293,14 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     def _(event: viser.GuiEvent) -> None:
         client = event.client_id
         try:
-            problem = apply_fields(client)
+            values, orders_problem = read_orders(client)
+            problem = apply_fields(client) or orders_problem
             if problem:
+                input_status.set_copy(client, content=input_markdown(problem))
                 session.audit.record(client, "replan", "refused", problem)
                 state.notify("error", f"not replanned: {problem}")
                 return
+            session.set_speed_orders(client, values)
             sync_options(client)
             session.replan(reason="Replan", client=client)
         except AccessDenied as exc:
@@ -271,6 +327,16 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     def show_scenario(_topic: str, sc: Any) -> None:
         if sc is not None:
             show_value("time_budget_s", budget, float(sc.optimizer.time_budget_s))
+            limits = sc.speed_constraints()
+            orders_on.value = limits is not None
+            if limits is not None:
+                rate = limits.max_change_kn_per_min
+                orders["max_change_kn_per_10min"].value = "" if rate is None else fmt(rate * 10)
+                orders["min_interval_min"].value = (
+                    fmt(limits.min_interval_min) if limits.min_interval_min else ""
+                )
+                orders["max_orders"].value = "" if limits.max_orders is None else str(limits.max_orders)
+            session.set_speed_orders(None, None)  # the scenario's own until Replan reads the fields
             sync_options()
 
     state.subscribe("constraints", show_constraints)

@@ -3,11 +3,13 @@
 Binds to 127.0.0.1 by default; any other address prints a warning.
 ``--token-file F`` makes every tab a viewer until it signs in with the
 token in F (the Access panel; see docs/console.md, "Access"): viewers
-watch and scrub, operators change what-if settings and replan. The scenario's plan is taken from the plan
-cache or planned in the background while the console is already up
-(progress in the What-if panel). ``--replay`` shows a recording, ``--live``
-runs the twin in real time, ``--ros`` also serves it over ROS 2. Runs until
-Ctrl-C.
+watch and scrub, operators change what-if settings and replan. The
+scenario's plan is taken from the plan cache or planned in the background
+while the console is already up (progress in the What-if panel).
+``--replay`` shows a recording, ``--live`` runs the twin in real time,
+``--ros`` also serves it over ROS 2; with ``--ais-udp PORT`` live AIS (NMEA
+over UDP) drives the twin's ship (``!AIVDO`` or ``--own-mmsi``) and shows
+the other vessels. Runs until Ctrl-C.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from typing import Any
 
 from mute_console.cli._args import int_in, positive
 from mute_console.cli._output import (
+    add_ais_flags,
     add_json_flag,
     add_tl_flags,
     existing_file,
@@ -60,9 +63,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--token-file", default=None, metavar="F",
         help="file holding the operator token: tabs without it are viewers (watch and scrub only)",
     )  # fmt: skip
+    add_ais_flags(parser, "live: ")
+    parser.add_argument(
+        "--ensemble", type=int_in(0, 200), default=20, metavar="N",
+        help="evaluate each plan over N whale draws: the SEL chart's uncertainty bands (0: off; default 20)",
+    )  # fmt: skip
     add_tl_flags(parser)
     add_json_flag(parser)
-    parser.set_defaults(func=_serve)
+    parser.set_defaults(func=_serve_with_ais)
 
 
 def check_host(host: str, token: bool = False) -> str | None:
@@ -108,7 +116,29 @@ def check_bind(host: str) -> None:
             ) from None
 
 
-def _serve(args: argparse.Namespace) -> int:
+def _serve_with_ais(args: argparse.Namespace) -> int:
+    """``--ais-udp``: check the AIS options, bind the receiver before any slow work, serve, close it."""
+    from mute_console.errors import MuteError
+
+    live = args.live or args.ros
+    for flag, value in (("--own-mmsi", args.own_mmsi), ("--traffic-in-objective", args.traffic_in_objective)):
+        if value and args.ais_udp is None:
+            raise MuteError(f"{flag} applies to a live AIS feed: give --live --ais-udp PORT too")
+    if args.ais_udp is None:
+        return _serve(args)
+    if not live:
+        raise MuteError("--ais-udp feeds the live twin: add --live (or --ros)")
+    check_bind(args.host)
+    from mute_console.io.ais_udp import AisUdpReceiver
+
+    receiver = AisUdpReceiver(args.ais_udp, lambda _report: None, host=args.ais_host)
+    try:
+        return _serve(args, receiver)
+    finally:
+        receiver.close()
+
+
+def _serve(args: argparse.Namespace, receiver: Any = None) -> int:
     from mute_console.errors import MuteError
     from mute_console.paths import SCENARIOS_DIR
 
@@ -133,9 +163,9 @@ def _serve(args: argparse.Namespace) -> int:
         print(f"warning: {warning}", file=sys.stderr)
 
     from mute_console.console.access import Access
-    from mute_console.console.plan_cache import PlanCache
     from mute_console.console.session import ConsoleSession
     from mute_console.data.environment import load_environment
+    from mute_console.io.plan_cache import PlanCache
     from mute_console.scenario import load_scenario
     from mute_console.scenario_checks import check_against_environment
 
@@ -149,6 +179,7 @@ def _serve(args: argparse.Namespace) -> int:
         env=env, field=field, plan_cache=None if args.no_plan_cache else PlanCache(), access=Access(token)
     )
     session.options.optimizer = args.optimizer
+    session.ensemble_draws = args.ensemble
 
     plan: Any = None
     if args.replay is not None:
@@ -157,7 +188,7 @@ def _serve(args: argparse.Namespace) -> int:
         assert scenario is not None
         session.open_scenario(scenario, plan=False)
         if args.plan is not None:
-            from mute_console.sim.plan_file import load_plan
+            from mute_console.io.plan_file import load_plan
 
             plan, _doc = load_plan(args.plan, scenario, env, field)
 
@@ -174,7 +205,13 @@ def _serve(args: argparse.Namespace) -> int:
             from mute_console.console.live import LiveTwin
 
             app.live = LiveTwin(session, session.state.scenario, plan, ros=args.ros,
-                                real_time_factor=args.real_time_factor).start()  # fmt: skip
+                                real_time_factor=args.real_time_factor,
+                                traffic_in_objective=args.traffic_in_objective).start()  # fmt: skip
+            if receiver is not None:
+                from mute_console.io.ais_udp import twin_feed
+
+                receiver.on_report, _counts = twin_feed(session.state, args.own_mmsi)
+                app.live.ais = receiver.start()
             session.refresh()
         info = {
             "url": app.url,
@@ -184,6 +221,7 @@ def _serve(args: argparse.Namespace) -> int:
             "scenario": session.state.scenario.name if session.state.scenario is not None else None,
             "replay": args.replay,
             "propagation": field.name,
+            "ais": receiver.url if receiver is not None else None,
             "access": "operator token" if token is not None else "open",
         }
         if app.port != args.port:
@@ -191,11 +229,12 @@ def _serve(args: argparse.Namespace) -> int:
         if args.json:
             print_json(info)
         else:
+            ais = f", AIS on {receiver.url}" if receiver is not None else ""
             access = (
                 "viewers until signed in with the token" if token is not None else "every tab an operator"
             )
-            print(f"MUTE console on {app.url} ({session.mode} mode, propagation {field.name}, {access}); "
-                  "Ctrl-C stops")  # fmt: skip
+            mode = f"{session.mode} mode, propagation {field.name}{ais}, {access}"
+            print(f"MUTE console on {app.url} ({mode}); Ctrl-C stops")
         sys.stdout.flush()
         while True:
             time.sleep(1.0)

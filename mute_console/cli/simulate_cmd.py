@@ -5,6 +5,12 @@ or plans first), then runs the simulation as fast as it can (or paced with
 ``--real-time-factor``), optionally recording every topic to MCAP
 (``--record``) and serving it over ROS 2 (``--ros``). Prints per-whale SEL and
 J_s against what the plan predicted.
+
+``--ais-udp PORT`` listens for live AIS (NMEA 0183 over UDP, :mod:`mute_console.io.ais_udp`):
+own-ship fixes (``!AIVDO``, or ``--own-mmsi``) drive the ship as ``/ship/external_fix`` does,
+other vessels are metered at the whales as a "traffic" term (in J_s only with
+``--traffic-in-objective``). The run is then paced at real time unless ``--real-time-factor``
+says otherwise (``mute ais-send --speed 60`` pairs with ``--real-time-factor 60``).
 """
 
 from __future__ import annotations
@@ -17,8 +23,15 @@ from pathlib import Path
 from typing import Any
 
 from mute_console.cli._args import float_in, positive
-from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
+from mute_console.cli._output import (
+    add_ais_flags,
+    add_json_flag,
+    add_tl_flags,
+    print_json,
+    tl_field_from_args,
+)
 from mute_console.outputs import check_output_file
+from mute_console.whales.ids import by_whale_id
 
 MAX_STEPS = 100_000
 """Most simulation steps one run may take (``--step-s`` against the scenario's ETA)."""
@@ -53,17 +66,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="also replan every this many simulated s",
     )  # fmt: skip
     parser.add_argument("--log", default=None, metavar="STEPS.csv", help="write the step log as CSV")
+    add_ais_flags(parser)
     parser.add_argument("--no-progress", action="store_true", help="no optimiser progress bar on stderr")
     add_tl_flags(parser)
     add_json_flag(parser)
-    parser.set_defaults(func=_simulate)
+    parser.set_defaults(func=_simulate_with_ais)
 
 
 def _recorder(state: Any, path: Path, metadata: dict[str, str]) -> Any:
     from mute_console.errors import MuteError
 
     try:
-        from mute_console.sim.recording import McapRecorder
+        from mute_console.io.mcap_writer import McapRecorder
     except ImportError as exc:
         raise MuteError(f"--record is not available: {exc}") from None
     return McapRecorder(state, path, metadata=metadata)
@@ -79,16 +93,36 @@ def _bridge(state: Any) -> Any:
     return RosBridge(state)
 
 
-def _simulate(args: argparse.Namespace) -> int:
+def _simulate_with_ais(args: argparse.Namespace) -> int:
+    """``--ais-udp``: bind the receiver before any slow work (a busy port fails at once), run, close it."""
+    from mute_console.errors import MuteError
+
+    for flag, value in (("--own-mmsi", args.own_mmsi), ("--traffic-in-objective", args.traffic_in_objective)):
+        if value and args.ais_udp is None:
+            raise MuteError(f"{flag} applies to a live AIS feed: give --ais-udp PORT too")
+    if args.ais_udp is None:
+        return _simulate(args)
+    from mute_console.io.ais_udp import AisUdpReceiver
+
+    receiver = AisUdpReceiver(args.ais_udp, lambda _report: None, host=args.ais_host)
+    try:
+        return _simulate(args, receiver)
+    finally:
+        receiver.close()
+
+
+def _simulate(args: argparse.Namespace, receiver: Any = None) -> int:
     import numpy as np
 
     from mute_console.data.environment import load_environment
     from mute_console.errors import MuteError
+    from mute_console.io.ais import read_ais
+    from mute_console.io.plan_file import load_plan, planned_sel_db
+    from mute_console.io.step_log import write_step_log
     from mute_console.planning.plan import plan_scenario
     from mute_console.scenario import load_scenario
     from mute_console.scenario_checks import check_against_environment
     from mute_console.sim.clock import check_real_time_factor
-    from mute_console.sim.plan_file import load_plan, planned_sel_db
     from mute_console.sim.runner import Simulation
     from mute_console.sim.state import Notice, TwinState
 
@@ -119,9 +153,7 @@ def _simulate(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     if args.plan is not None:
         plan, doc = load_plan(args.plan, scenario, env, field)
-        predicted = planned_sel_db(doc) or {
-            f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)
-        }
+        predicted = planned_sel_db(doc) or by_whale_id(plan.optimal_exposure.sel_db)
         plan_source = str(args.plan)
         made_with = doc.get("propagation")
         if made_with is not None and made_with != field.name:
@@ -130,7 +162,7 @@ def _simulate(args: argparse.Namespace) -> int:
                 f"simulating with {field.name!r}"
             )
         else:
-            here = {f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)}
+            here = by_whale_id(plan.optimal_exposure.sel_db)
             off = [abs(here[k] - v) for k, v in predicted.items() if k in here]
             if len(off) != len(here) or (off and max(off) > 0.01):
                 warn(
@@ -138,8 +170,10 @@ def _simulate(args: argparse.Namespace) -> int:
                     "SEL will not match"
                 )
     else:
-        plan = plan_scenario(scenario, env, field, args.optimizer, progress=not args.no_progress)
-        predicted = {f"W{i + 1}": float(s) for i, s in enumerate(plan.optimal_exposure.sel_db)}
+        plan = plan_scenario(
+            scenario, env, field, args.optimizer, progress=not args.no_progress, read_ais=read_ais
+        )
+        predicted = by_whale_id(plan.optimal_exposure.sel_db)
         plan_source = f"planned now ({plan.speed.method})"
     plan_s = time.perf_counter() - t0
 
@@ -163,11 +197,23 @@ def _simulate(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         if record is not None:
             recorder = stack.enter_context(_recorder(state, record, metadata))
+        rtf = args.real_time_factor
+        if receiver is not None and rtf is None:
+            rtf = 1.0  # a live feed runs in real time
         sim = Simulation(
             state, scenario, env=env, field=field, plan=plan, step_s=args.step_s,
-            real_time_factor=args.real_time_factor, optimizer=args.optimizer,
-            replan_interval_s=args.replan_interval_s,
+            real_time_factor=rtf, optimizer=args.optimizer,
+            replan_interval_s=args.replan_interval_s, traffic_in_objective=args.traffic_in_objective,
         )  # fmt: skip
+        feed_counts = None
+        if receiver is not None:
+            from mute_console.io.ais_udp import twin_feed
+
+            receiver.on_report, feed_counts = twin_feed(state, args.own_mmsi)
+            receiver.start()
+            own = f"MMSI {args.own_mmsi} and !AIVDO" if args.own_mmsi else "!AIVDO sentences"
+            print(f"info: listening for AIS on {receiver.url} (own ship: {own}), "
+                  f"{rtf:g}x real time", file=sys.stderr, flush=True)  # fmt: skip
         if args.ros:
             bridge = _bridge(state)
             bridge.start()
@@ -179,7 +225,7 @@ def _simulate(args: argparse.Namespace) -> int:
             summary = sim.run()
         finally:  # an interrupted run still leaves its step log, labelled partial if it did not finish
             if log_path is not None:
-                sim.logger.to_csv(log_path, complete=sim.finished)
+                write_step_log(sim.logger, log_path, complete=sim.finished)
         run_wall_s = time.perf_counter() - t1
         if recorder is not None:
             recorder.run_complete = bool(summary["finished"])
@@ -222,6 +268,9 @@ def _simulate(args: argparse.Namespace) -> int:
         "recording": str(record) if record is not None else None,
         "log": str(log_path) if log_path is not None else None,
         "ros": bool(args.ros),
+        "external_fixes": summary["external_fixes"],
+        "traffic": summary["traffic"],
+        "ais": _ais_result(receiver, feed_counts, state) if receiver is not None else None,
         "notices": notices,
         "warnings": warnings,
     }
@@ -239,4 +288,32 @@ def _simulate(args: argparse.Namespace) -> int:
     print(f"  J_s {result['j_s_db']:.2f} dB re 1 uPa^2 h{planned_j}; replans {result['replans']}")
     if record is not None:
         print(f"  recording: {record}")
+    if result["ais"] is not None:
+        a = result["ais"]
+        print(f"  AIS on {a['listen']}: {a['datagrams']} datagrams, {a['own_fixes']} own-ship fixes, "
+              f"{a['traffic_reports']} reports of {a['traffic_vessels']} other vessels, "
+              f"{a.get('bad checksum', 0)} bad checksums")  # fmt: skip
+    if result["traffic"] is not None:
+        t = result["traffic"]
+        j = "-" if t["j_s_db"] is None else f"{t['j_s_db']:.2f}"
+        counted = "counted in J_s" if t["in_objective"] else "not in J_s"
+        print(f"  traffic ({t['vessels_seen']} vessels, {counted}): mean SEL {j} dB re 1 uPa^2 h")
     return 0
+
+
+def _ais_result(receiver: Any, counts: Any, state: Any) -> dict[str, Any]:
+    """The ``ais`` section of the result: the receiver's and the feed's counts, where the ship ended."""
+    out: dict[str, Any] = {**receiver.summary(), **(counts.summary() if counts is not None else {})}
+    ship = state.ship
+    out["ship_final"] = (
+        None if ship is None
+        else {"t_s": ship.t_s, "lat": ship.lat, "lon": ship.lon, "speed_kn": ship.speed_kn,
+              "external": ship.external}
+    )  # fmt: skip
+    traffic = state.traffic
+    out["vessels_final"] = [
+        {"mmsi": v.mmsi, "name": v.name, "ais_type": v.ais_type, "je_class": v.je_class, "lat": v.lat,
+         "lon": v.lon, "sog_kn": v.sog_kn, "source_level_db": v.source_level_db}
+        for v in (traffic.vessels if traffic is not None else ())
+    ]  # fmt: skip
+    return out

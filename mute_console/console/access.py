@@ -3,11 +3,12 @@
 Without a token every tab is an operator (the console binds 127.0.0.1 by
 default). With ``mute serve --token-file F`` every tab starts as a
 **viewer**: it watches, scrubs the timeline and changes its own view, but
-what-if settings, Replan, Cancel, scenarios, recordings and pins need the
-**operator** role, which a tab gets by presenting the token (the Access
-panel). :class:`Access` holds the roles, checks tokens in constant time and
-throttles wrong guesses; :meth:`Access.allows` is what the session asks
-before every change, so a refusal does not depend on a disabled button.
+what-if settings (speed orders included), Replan, Cancel, the ETA
+trade-off, scenarios, recordings and pins need the **operator** role, which
+a tab gets by presenting the token (the Access panel). :class:`Access`
+holds the roles, checks tokens in constant time and throttles wrong
+guesses; :meth:`Access.allows` is what the session asks before every
+change, so a refusal does not depend on a disabled button.
 
 A signed-in tab gets a random session key (never the token) that its
 browser keeps, so a reload or a reconnect stays signed in until Sign out or
@@ -42,6 +43,8 @@ OPERATOR_ACTIONS: dict[str, str] = {
     "scenario": "load a scenario",
     "replay": "open a recording",
     "pin": "pin a plan",
+    "trade-off": "compute the ETA trade-off",
+    "plan-eta": "plan an ETA from the trade-off",
 }
 """Actions that change the shared voyage: operator only (the words say what was refused)."""
 

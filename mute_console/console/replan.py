@@ -26,6 +26,7 @@ from typing import Any, Literal
 from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.data.environment import Environment
 from mute_console.errors import MuteError
+from mute_console.io.ais import read_ais
 from mute_console.planning.plan import Plan, PlanCancelled, ProgressFn, plan_scenario
 from mute_console.scenario import Scenario, parse_scenario
 from mute_console.sim.state import Constraints, ReplanStatus, TwinState
@@ -43,10 +44,11 @@ PLANNING = threading.Lock()
 
 Plans share the environment's prepared shapely/GEOS geometries (land, lanes,
 corridor), and GEOS prepared geometries are not thread-safe (libgeos/geos#825):
-two plans at once crashed the console with a segmentation fault under
-``bench/bench_console_load.py``. A cancelled replan still finishing its stage
-keeps the lock; the next one waits for it (and can itself be cancelled while
-waiting), however many were cancelled in between.
+two plans at once can crash the process with a segmentation fault. A
+cancelled replan still finishing its stage keeps the lock; the next one
+waits for it (and can itself be cancelled while waiting), however many were
+cancelled in between. The console's ETA trade-off
+(:class:`~mute_console.console.tradeoff_job.TradeoffJob`) plans under it too.
 """
 
 
@@ -64,6 +66,8 @@ class WhatIf:
     whale_count: int | None = None
     """Whales sampled from the density model (ignored for fixed whales)."""
     whale_seed: int | None = None
+    speed_orders: dict[str, Any] | Literal["off"] | None = None
+    """Operational speed limits (the scenario's ``speed_orders`` fields), ``"off"`` to drop them."""
 
     @classmethod
     def from_constraints(cls, c: Constraints | None, **options: Any) -> WhatIf:
@@ -89,6 +93,8 @@ def scenario_with(scenario: Scenario, what_if: WhatIf) -> Scenario:
         doc["optimizer"]["time_budget_s"] = float(w.time_budget_s)
     if w.whale_motion is not None:
         doc["whales"]["motion"] = w.whale_motion
+    if w.speed_orders is not None:
+        doc["speed_orders"] = None if w.speed_orders == "off" else dict(w.speed_orders)
     if doc["whales"]["source"] == "kde":
         if w.whale_count is not None:
             doc["whales"]["count"] = int(w.whale_count)
@@ -112,9 +118,12 @@ def plan_with_progress(
     ``progress(fraction, message)`` follows the stages (the GA every generation); raises
     :class:`ReplanCancelled` when ``cancelled()`` turns true, :class:`MuteError` when the request
     is infeasible. ``reuse``: the plan on screen; a what-if that changes only the ETA, the speed
-    bounds or the optimiser keeps its route and reuses what it can (see ``plan_scenario``).
+    bounds or the optimiser keeps its route and reuses what it can (see ``plan_scenario``). An AIS
+    baseline is read with :func:`mute_console.io.ais.read_ais`.
     """
-    return plan_scenario(scenario, env, field, on_progress=progress, cancelled=cancelled, reuse=reuse)
+    return plan_scenario(
+        scenario, env, field, on_progress=progress, cancelled=cancelled, reuse=reuse, read_ais=read_ais
+    )
 
 
 PlanFn = Callable[..., Plan]
@@ -125,7 +134,7 @@ class Replanner:
 
     ``on_plan(plan)`` runs in the planner thread before the plan is published
     (the console uses it to rebuild its playback). ``cache`` (a
-    :class:`~mute_console.console.plan_cache.PlanCache`) returns a plan
+    :class:`~mute_console.io.plan_cache.PlanCache`) returns a plan
     planned before for the same inputs at once.
     """
 
@@ -239,8 +248,10 @@ class Replanner:
             self.state.set_replan(ReplanStatus("failed", 0.0, msg, reason))
             self.state.notify("error", f"replan failed, keeping the previous plan: {msg}")
 
-        if (previous is not None and previous.is_alive()) or PLANNING.locked():
+        if previous is not None and previous.is_alive():
             progress(0.0, "waiting for the cancelled replan to stop")
+        elif PLANNING.locked():
+            progress(0.0, "waiting for another plan to finish (the ETA trade-off)")
         while not PLANNING.acquire(timeout=0.1):
             if cancel.is_set():
                 return  # cancelled while waiting: cancel() already reported it

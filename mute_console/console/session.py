@@ -41,16 +41,18 @@ from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
 from mute_console.console.access import Access, AccessDenied
 from mute_console.console.audit import AuditLog, Client, client_name
 from mute_console.console.history import PlanHistory
-from mute_console.console.plan_cache import PlanCache
 from mute_console.console.replan import Optimizer, Replanner, WhaleMotion, WhatIf, scenario_with
 from mute_console.console.replay_source import RecordedVoyage
 from mute_console.console.series import ResultSeries, Which, series_from_plan, series_from_recording
 from mute_console.console.what_if_input import FIELD_WORDS
 from mute_console.data.environment import Environment, load_environment
+from mute_console.data.geo import KNOT_M_S, segment_lengths_m
 from mute_console.errors import MuteError
+from mute_console.io.plan_cache import PlanCache
+from mute_console.planning.ensemble import EnsembleResult
 from mute_console.planning.plan import Plan
 from mute_console.scenario import Scenario, load_scenario, parse_scenario
-from mute_console.sim.state import ReplanStatus, ShipState, TwinState, WhalesState
+from mute_console.sim.state import ReplanStatus, ShipState, TwinState, WhalesState, whale_trails
 
 log = logging.getLogger(__name__)
 
@@ -80,6 +82,8 @@ class PlannerOptions:
     """None: the scenario's own (``optimizer.speed_optimizer``)."""
     time_budget_s: float | None = None
     whale_motion: WhaleMotion | None = None
+    speed_orders: dict[str, Any] | Literal["off"] | None = None
+    """Operational speed limits (scenario ``speed_orders`` fields), ``"off"``, or None: the scenario's."""
 
 
 class _PlanPlayback:
@@ -131,6 +135,10 @@ class ConsoleSession:
         self.scenario_file: tuple[Path, int | None, int | None] | None = None
         """The scenario file shown last (path, whale count, whale seed): what "back to scenario" reloads."""
         self.replanner = Replanner(self.state, self.env, self.field, cache=plan_cache)
+        self.ensemble_draws = 0
+        """Whale draws every plan is evaluated over in the background (0: none): the SEL chart's bands."""
+        self._ensemble: tuple[Plan, EnsembleResult] | None = None
+        self._closing = threading.Event()
         self._replan_label = ""
         self._replan_client: Client = None
         self.state.subscribe("plan", self._on_plan)
@@ -228,6 +236,7 @@ class ConsoleSession:
             optimizer=o.optimizer,
             time_budget_s=o.time_budget_s,
             whale_motion=o.whale_motion,
+            speed_orders=o.speed_orders,
         )
         return scenario_with(sc, what_if)
 
@@ -310,6 +319,11 @@ class ConsoleSession:
         if time_budget_s is not None:
             self.options.time_budget_s = time_budget_s
 
+    def set_speed_orders(self, client: Client, orders: dict[str, Any] | Literal["off"] | None) -> None:
+        """Set the speed-order limits of the next replan (``"off"``: none; None: the scenario's own)."""
+        self.authorize(client, "what-if")
+        self.options.speed_orders = dict(orders) if isinstance(orders, dict) else orders
+
     def pin_plan(self, client: Client = None) -> Any:
         """Pin the current plan in the history (MuteError if there is none)."""
         self.authorize(client, "pin")
@@ -323,6 +337,8 @@ class ConsoleSession:
             self.audit.record(client, "replan", status.state, f"{status.reason}: {status.message}")
 
     def _on_plan(self, _topic: str, plan: Any) -> None:
+        if plan is not None and self.ensemble_draws > 0:
+            self._start_ensemble(plan)
         if plan is None or self.mode != "plan":
             if plan is not None:
                 self._changed()
@@ -338,6 +354,46 @@ class ConsoleSession:
             t = float(np.clip(self._t, voyage.t_start_s, voyage.t_end_s))
         self.scrub(t)
         self._changed()
+
+    # ------------------------------------------------------------ ensemble
+    def _start_ensemble(self, plan: Plan) -> None:
+        """Evaluate ``plan`` over :attr:`ensemble_draws` whale draws in a thread; the views follow.
+
+        Plans the live twin replanned mid-voyage are not evaluated (their past is history)."""
+        from mute_console.planning.ensemble import evaluate_ensemble
+        from mute_console.planning.plan import PlanCancelled
+
+        n = int(self.ensemble_draws)
+
+        def stale() -> bool:
+            return self._closing.is_set() or self.state.plan is not plan
+
+        if "replanned_at_s" in plan.timings_s:
+            return  # a live replan: the voyage so far was sailed past the real whales, no draws of it
+
+        def work() -> None:
+            try:
+                result = evaluate_ensemble(plan, n, env=self.env, field=self.field, cancelled=stale)
+            except PlanCancelled:
+                return
+            except MuteError as exc:  # e.g. voyages with different sample times: no bands
+                log.info("no ensemble for this plan: %s", exc)
+                return
+            except Exception:  # the plan stays on screen without its bands
+                log.exception("ensemble of %d whale draws failed", n)
+                return
+            if stale():
+                return
+            with self._lock:
+                self._ensemble = (plan, result)
+            self._changed()
+
+        threading.Thread(target=work, name="mute-ensemble", daemon=True).start()
+
+    def ensemble_for(self, plan: Plan | None) -> EnsembleResult | None:
+        """The ensemble evaluation of ``plan`` if it is done (else None)."""
+        hit = self._ensemble
+        return hit[1] if hit is not None and plan is not None and hit[0] is plan else None
 
     def set_which(self, which: Which) -> None:
         """Follow the optimal or the baseline voyage of the plan."""
@@ -436,14 +492,7 @@ class ConsoleSession:
             return None
         times = np.linspace(max(t_s - span_s, voyage.t_start_s), t_s, n)
         states = [voyage.at(float(t))[1] for t in times]
-        ids = states[-1].ids
-        out = np.full((len(ids), n, 2), np.nan)
-        for k, w in enumerate(states):
-            index = {wid: i for i, wid in enumerate(w.ids)}
-            for r, wid in enumerate(ids):
-                if wid in index:
-                    out[r, k] = w.xy_m[index[wid]]
-        return out
+        return whale_trails(states, states[-1].ids)
 
     # -------------------------------------------------------------- views
     def results(self) -> ResultSeries | None:
@@ -451,7 +500,7 @@ class ConsoleSession:
         if self.mode == "replay" and self.recording is not None:
             return series_from_recording(self.recording.recording)
         plan = self.state.plan
-        return series_from_plan(plan, self.which) if plan is not None else None
+        return series_from_plan(plan, self.which, self.ensemble_for(plan)) if plan is not None else None
 
     def route_lines(self) -> list[RouteLine]:
         """Voyages to draw: the plan's baseline and optimal, or the recorded track and its planned route."""
@@ -463,9 +512,9 @@ class ConsoleSession:
             lines = [RouteLine("recorded", xy, 0.5 * (v[:-1] + v[1:]) if v.size > 1 else v[:0])]
             if rec.routes:
                 _, rt, rxy = rec.routes[-1]
-                dist = np.linalg.norm(np.diff(rxy, axis=0), axis=1)
                 dt = np.diff(rt)
-                speed = np.where(dt > 0, dist / np.where(dt > 0, dt, 1.0) / 0.514444, np.nan)
+                knots = segment_lengths_m(rxy) / np.where(dt > 0, dt, 1.0) / KNOT_M_S
+                speed = np.where(dt > 0, knots, np.nan)
                 lines.append(RouteLine("planned", rxy, speed))
             return lines
         plan = self.state.plan
@@ -477,5 +526,6 @@ class ConsoleSession:
         ]
 
     def close(self) -> None:
+        self._closing.set()
         self.replanner.cancel()
         self.replanner.wait(10.0)

@@ -18,6 +18,7 @@ import numpy as np
 
 from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
 from mute_console.data.environment import Environment, load_environment
+from mute_console.planning.ais import AisReader
 from mute_console.planning.baseline import baseline_voyage
 from mute_console.planning.exposure import Exposure, VoyageSamples, sample_voyage, voyage_exposure
 from mute_console.planning.route import RoutePlan, route_for_scenario
@@ -33,6 +34,7 @@ from mute_console.scenario import Scenario
 from mute_console.scenario_checks import check_against_environment
 from mute_console.voyage import Voyage
 from mute_console.whales import WhaleTracks, whales_for_scenario
+from mute_console.whales.ids import whale_id
 
 SUBSTEPS = 10
 """Exposure samples per leg, shared by the baseline assessment and the optimiser."""
@@ -78,7 +80,7 @@ class Plan:
             "optimal": side(self.optimal, self.optimal_exposure),
             "delta_j_s_db": self.delta_j_s_db,
             "per_whale_sel_db": {
-                f"W{w + 1}": {"baseline": float(b), "optimal": float(o)}
+                whale_id(w): {"baseline": float(b), "optimal": float(o)}
                 for w, (b, o) in enumerate(
                     zip(self.baseline_exposure.sel_db, self.optimal_exposure.sel_db, strict=True)
                 )
@@ -89,7 +91,34 @@ class Plan:
             "optimiser_j_s_db": self.speed.j_s_db,
             "distance_error_m": self.speed.distance_error_m,
             "propagation": self.field_name,
+            "speed_orders": self.speed_orders_summary(),
             "timings_s": self.timings_s,
+        }
+
+    def speed_orders_summary(self) -> dict[str, Any]:
+        """The operational limits planned with and how each voyage's speed profile fares under them."""
+        from mute_console.planning.speed.constraints import SpeedConstraints, speed_orders, violations
+
+        limits = self.scenario.speed_constraints()
+        check = limits or SpeedConstraints()
+
+        def profile(v: Voyage) -> dict[str, Any]:
+            dt = float(np.median(v.leg_duration_s))
+            steps = np.abs(np.diff(v.speeds_kn))
+            return {
+                "orders": len(speed_orders(v.speeds_kn, dt, check)),
+                "speed_changes": int(np.sum(steps > 1e-6)),
+                "largest_step_kn": float(steps.max()) if steps.size else 0.0,
+                "violations": violations(v.speeds_kn, dt, limits) if limits is not None else [],
+            }
+
+        return {
+            "limits": limits.to_dict() if limits is not None else None,
+            "description": limits.describe()
+            if limits is not None
+            else "no operational limits (as the paper)",
+            "baseline": profile(self.baseline),
+            "optimal": profile(self.optimal),
         }
 
 
@@ -126,12 +155,13 @@ SPEEDS_ONLY_FIELDS: tuple[tuple[str, str], ...] = (
 
 
 def speeds_only_change(before: Scenario, after: Scenario) -> bool:
-    """True when ``after`` differs from ``before`` only in ETA, speed bounds or optimiser settings."""
+    """True when ``after`` differs from ``before`` only in ETA, speed bounds, speed orders or optimiser."""
     a, b = before.model_dump(mode="json"), after.model_dump(mode="json")
     for doc in (a, b):
         for section, key in SPEEDS_ONLY_FIELDS:
             doc[section].pop(key, None)
         doc.pop("optimizer", None)
+        doc.pop("speed_orders", None)
         doc.pop("description", None)
         doc.pop("name", None)
     return a == b
@@ -159,8 +189,15 @@ def plan_scenario(
     on_progress: ProgressFn | None = None,
     cancelled: Callable[[], bool] | None = None,
     reuse: Plan | None = None,
+    read_ais: AisReader | None = None,
+    route: RoutePlan | None = None,
+    objective_whales: WhaleTracks | None = None,
+    route_whales: WhaleTracks | None = None,
 ) -> Plan:
     """Plan ``scenario``: route with BIT* (or the locked baseline track), speeds with GA or DP.
+
+    ``route``: sail this route instead of planning one (the ETA trade-off keeps the route planned at
+    the scenario's ETA; for a fixed-route scenario it is the same route either way).
 
     ``progress`` shows the GA's progress bar on stderr. ``on_progress(fraction, message)`` is
     told each stage (baseline and whales 0 %, route 5 %, speed tables 25 %, speed optimiser
@@ -175,6 +212,14 @@ def plan_scenario(
     tables are sliced from the last speed problem of this process when their content hash
     (route, whales, sample times, field, ship) matches and its windows cover the new bounds'.
     Otherwise ``reuse`` is ignored.
+
+    ``read_ais`` reads the AIS file of a baseline of kind ``ais`` (``mute_console.io.ais.read_ais``).
+
+    ``objective_whales``: the whales the route and the speeds are optimised for, at the
+    baseline's sample times, instead of the scenario's (an ensemble of draws stacked:
+    :func:`~mute_console.planning.ensemble.plan_expected`); the plan's exposures are
+    still the scenario's whales'. ``route_whales``: the whales of the route's cost raster
+    (positions only; default ``objective_whales``).
     """
 
     def report(fraction: float, message: str) -> None:
@@ -192,7 +237,7 @@ def plan_scenario(
     check_against_environment(scenario, env)
     field = field or field_by_name("auto", scenario.environment.source_depth_m)
     what_if = reuse is not None and speeds_only_change(reuse.scenario, scenario)
-    baseline = baseline_voyage(scenario, env)
+    baseline = baseline_voyage(scenario, env, read_ais)
     samples = sample_voyage(baseline, SUBSTEPS)
     if (
         what_if
@@ -209,7 +254,14 @@ def plan_scenario(
 
     report(0.05, "planning the route (BIT*)" if scenario.voyage.route == "free" else "fixed route")
     t = time.perf_counter()
-    route = reuse.route if what_if and reuse is not None else route_for_scenario(scenario, env, field, whales)
+    target = whales if objective_whales is None else objective_whales
+    route_target = route_whales if route_whales is not None else target
+    if route is None:
+        route = (
+            reuse.route
+            if what_if and reuse is not None
+            else route_for_scenario(scenario, env, field, route_target)
+        )
     timings["route_s"] = time.perf_counter() - t
     check()
 
@@ -217,7 +269,7 @@ def plan_scenario(
     t = time.perf_counter()
     key = _problem_hash(route.waypoints_xy_m, samples.times_s)
     problem = speed_problem_for_scenario(
-        scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=whales, substeps=SUBSTEPS,
+        scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=target, substeps=SUBSTEPS,
         tables_from=_RECENT.pop(key, None),
     )  # fmt: skip
     _RECENT[key] = problem  # most recent last

@@ -5,8 +5,8 @@ position, receivers on a regular UTM 10N grid around it at one depth, and
 filled contours of one of
 
 * ``band TL`` (dB): the transmission loss of one decidecade band;
-* ``band RL`` (dB re 1 uPa): the JOMOPANS-ECHO band source level of the ship
-  (dB re 1 uPa m) minus the band TL;
+* ``band RL`` (dB re 1 uPa): the band source level of the ship (dB re 1 uPa m;
+  a speed-separable source-level model, JOMOPANS-ECHO by default) minus the band TL;
 * ``broadband RL`` (dB re 1 uPa): band source level minus band TL,
   power-summed over every band of the TL field (the paper's received level);
 * ``broadband TL`` (dB): broadband source level minus broadband RL, i.e. the
@@ -20,11 +20,13 @@ cell (``resolution_m`` apart, centred on the ship, inside the disc of
 * ``outside``: beyond the radius or off the bathymetry grid; not drawn.
 * ``land``: the bathymetry grid's cell is land (:meth:`Environment.is_water_xy`); drawn
   grey, with the GSHHG coastline on top.
-* ``shallow``: water shallower than the map depth, only with ``below_seabed="mask"``; drawn
-  pale blue. With the default ``below_seabed="seabed"`` such a receiver is placed *on the
-  seabed* (its depth is the cell's water depth, m) and the cell is ``valid``: a whale in
-  5 m of water hears what a receiver on the bottom there hears. The map-depth isobath is
-  drawn so the reader sees where this applies.
+* ``shallow``: water where the shallow-water rule moves the receiver up, only with
+  ``below_seabed="mask"``; drawn pale blue. With the default ``below_seabed="seabed"`` the
+  receiver stands where a whale would (the whales' rule,
+  :func:`~mute_console.whales.depth.depth_over_seabed`: 1 m above the seabed where that is
+  shallower than the map depth; :mod:`~mute_console.planning.received_grid`) and the cell is
+  ``valid``, so the map shows what the console overlay and the exposure computation use.
+  The map-depth isobath is drawn so the reader sees where this applies.
 * ``no_field``: the field answers its cap (the table surrogate's ``cap_db``: behind land
   along the table's radials, or beyond the table radius), i.e. no propagation path is
   known; drawn hatched, never contoured.
@@ -42,17 +44,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mute_console.acoustics.bands import power_sum_db
-from mute_console.acoustics.source_levels.ship import Ship
-from mute_console.acoustics.tl_field import TransmissionLossField, no_field
+from mute_console.acoustics.source_levels import DEFAULT_MODEL, Ship, get_model, source_levels_of
+from mute_console.acoustics.tl_field import TransmissionLossField
 from mute_console.data.environment import Environment
 from mute_console.data.geo import latlon_to_utm, utm_to_lonlat
 from mute_console.errors import MuteError
+from mute_console.outputs import save_figure
+from mute_console.planning.received_grid import received_level_grid
 
 QUANTITIES: tuple[str, ...] = ("tl", "rl")
 """``tl``: transmission loss (dB); ``rl``: received level (dB re 1 uPa)."""
 
 BELOW_SEABED_CHOICES: tuple[str, ...] = ("seabed", "mask")
-"""What a receiver deeper than the water gets: placed on the ``seabed``, or ``mask``-ed."""
+"""Shallow-water receivers: moved up to 1 m above the ``seabed`` (the whales' rule), or ``mask``-ed."""
 
 STATUS_VALID, STATUS_OUTSIDE, STATUS_LAND, STATUS_SHALLOW, STATUS_NO_FIELD = range(5)
 STATUS_NAMES: dict[int, str] = {
@@ -106,7 +110,7 @@ class TLMap:
     status: NDArray[np.int8]
     """Cell status (:data:`STATUS_NAMES`)."""
     seabed_depth_m: NDArray[np.float64]
-    """Water depth of the cell (m; 0 on land, NaN off the grid)."""
+    """Water depth at the cell centre (m, bilinear; 0 on land, NaN off the grid)."""
     receiver_depth_m: NDArray[np.float64]
     """Depth the receiver was computed at (m; NaN where not computed)."""
     radius_m: float
@@ -120,12 +124,14 @@ class TLMap:
     """Ship source level (dB re 1 uPa m) of the band / broadband; None for a band TL map."""
     ship: Ship | None
     """The ship of a received-level or broadband map (None for a band TL map)."""
-    seabed_receivers: int
-    """Valid receivers placed on the seabed because the water is shallower than the map depth."""
+    moved_receivers: int
+    """Valid receivers the shallow-water rule moved up (to 1 m above the seabed)."""
     table_source_xy: NDArray[np.float64] | None = None
     """UTM positions (n, 2) of the TL table's sources, for a table field."""
     notes: tuple[str, ...] = ()
     """One-line caveats (map depth beyond the table's depths, radius beyond the table radius)."""
+    source_model: str = DEFAULT_MODEL
+    """The source-level model of the ship's levels."""
 
     # ------------------------------------------------------------- labels
     @property
@@ -188,6 +194,7 @@ class TLMap:
                 "ship_class": self.ship.ship_class,
                 "speed_kn": self.ship.speed_kn,
                 "length_ft": round(self.ship.length_ft, 2),
+                "source_model": self.source_model,
             },
             "source_level_db": None if self.source_level_db is None else round(self.source_level_db, 2),
             "grid": {
@@ -197,7 +204,7 @@ class TLMap:
                 "radius_km": self.radius_m / 1000.0,
                 "cells": self.counts(),
                 "below_seabed": self.below_seabed,
-                "receivers_on_seabed": self.seabed_receivers,
+                "receivers_moved_up": self.moved_receivers,
             },
             "stats_db": self.stats(),
             "notes": list(self.notes),
@@ -241,6 +248,7 @@ def compute_tl_map(
     below_seabed: str = "seabed",
     field_label: str | None = None,
     max_ship_offset_m: float | None = DEFAULT_MAX_SHIP_OFFSET_M,
+    source_model: str = DEFAULT_MODEL,
 ) -> TLMap:
     """The TL / received-level map around a ship at (``source_lat``, ``source_lon``) (deg).
 
@@ -313,55 +321,47 @@ def compute_tl_map(
                 f"({zmin:g}-{zmax:g} m): the table answers its {edge:g} m TL"
             )
 
-    # ------------------------------------------------------------ receiver grid
+    # ------------------------------------------------------------ receivers and the field
     offsets = np.arange(-n_half, n_half + 1) * float(resolution_m)
     x_m, y_m = sx + offsets, sy + offsets
     X, Y = np.meshgrid(x_m, y_m)
     g = env.grid
-    iy, ix, on_grid = g.cell_index(X, Y)
+    _, _, on_grid = g.cell_index(X, Y)
     inside = on_grid & (np.hypot(X - sx, Y - sy) <= radius_m + 1e-6)
-    water = inside & ~g.land[iy, ix]
-    seabed = np.where(on_grid, g.depth[iy, ix].astype(float), np.nan)
-    seabed = np.where(on_grid & g.land[iy, ix], 0.0, seabed)
-    status = np.full(X.shape, STATUS_OUTSIDE, np.int8)
-    status[inside & ~water] = STATUS_LAND
-    shallow = water & (seabed < depth_m)
-    compute = water & ~shallow if below_seabed == "mask" else water
-    status[water & shallow & ~compute] = STATUS_SHALLOW
-    z = np.where(compute, np.minimum(depth_m, seabed), np.nan)
-
-    # ------------------------------------------------------------- the field
-    rcv = np.column_stack([X[compute], Y[compute]])
-    tl = np.asarray(field.tl_db(source_xy, rcv, z[compute]), float)  # (n, n_band), one call
-    silent = no_field(field, tl, position)
     nominal = np.asarray(field.bands.nominal_hz, float)
     source_level: float | None = None
     sl = np.zeros(nominal.size)
     if ship is not None and need_ship:
-        from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
+        levels = source_levels_of(ship, field.bands, source_model)
+        sl = np.asarray(levels.band_levels_db(ship.speed_kn), float)
+    rg = received_level_grid(g, field, source_xy, x_m, y_m, depth_m, sl if need_ship else None, within=inside)
+    seabed = rg.seabed_m
+    status = np.full(X.shape, STATUS_OUTSIDE, np.int8)
+    status[inside & ~np.asarray(g.is_water_xy(X, Y))] = STATUS_LAND
+    moved = rg.moved
+    shown = rg.water & ~moved if below_seabed == "mask" else rg.water
+    status[moved & ~shown] = STATUS_SHALLOW
+    z = np.where(shown, rg.receiver_depth_m, np.nan)
 
-        sl = np.asarray(band_levels_db(ship.ship_class, ship.speed_kn, ship.length_m, field.bands), float)
     if position is not None:
         if quantity == "tl":
-            values = tl[:, position]
+            values = rg.tl_db[:, position]
         else:
             source_level = float(sl[position])
-            values = source_level - tl[:, position]
+            values = rg.received_db(position)
         bands_used = nominal[position : position + 1]
     else:
-        rl = power_sum_db(sl[None, :] - tl, axis=-1)
+        rl = rg.received_db(None)
         source_level = float(power_sum_db(sl))
         values = rl if quantity == "rl" else source_level - rl
         bands_used = nominal
-    value = np.full(X.shape, np.nan)
-    cells = np.flatnonzero(compute.reshape(-1))
-    ok = ~silent & np.isfinite(values)
-    value.reshape(-1)[cells[ok]] = values[ok]
-    st = status.reshape(-1)
-    st[cells[ok]] = STATUS_VALID
-    st[cells[~ok]] = STATUS_NO_FIELD
+    value = rg.to_grid(values)
+    ok = shown & ~rg.no_field(position) & np.isfinite(value)
+    value[~ok] = np.nan
+    status[ok] = STATUS_VALID
+    status[shown & ~ok] = STATUS_NO_FIELD
     lon, lat = utm_to_lonlat(X, Y)
-    on_seabed = int(np.count_nonzero((status == STATUS_VALID) & shallow))
+    n_moved = int(np.count_nonzero((status == STATUS_VALID) & moved))
     return TLMap(
         source_lat=float(source_lat),
         source_lon=float(source_lon),
@@ -384,9 +384,10 @@ def compute_tl_map(
         bands_hz=bands_used,
         source_level_db=source_level,
         ship=ship if need_ship else None,
-        seabed_receivers=on_seabed,
+        moved_receivers=n_moved,
         table_source_xy=table_xy,
         notes=tuple(notes),
+        source_model=source_model,
     )
 
 
@@ -444,7 +445,7 @@ def render_tl_map(
     from matplotlib.patches import Patch
 
     from mute_console.data.coastline import utm_geometry_to_ll
-    from mute_console.data.mapfig import _polys
+    from mute_console.data.mapfig import _polys, frame_lonlat
 
     m = tl_map
     levels = contour_levels(m.value_db, step_db)
@@ -556,11 +557,7 @@ def render_tl_map(
                 fontsize=8, zorder=9,
                 bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8})  # fmt: skip
 
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_aspect(1.0 / np.cos(np.deg2rad(m.source_lat)))
-    ax.set_xlabel("longitude (deg E)")
-    ax.set_ylabel("latitude (deg N)")
+    frame_lonlat(ax, xlim, ylim, aspect_lat=m.source_lat)
     ax.set_title(_title(m, step), fontsize=9.5)
     cb = fig.colorbar(filled, ax=ax, shrink=0.8, pad=0.02)
     cb.set_label(f"{m.quantity_label} ({m.units.replace('uPa', 'µPa')})")
@@ -573,7 +570,9 @@ def render_tl_map(
     if has_shallow:
         entries.append((Patch(fc="#cfe0ea", ec="none"), f"water shallower than {m.depth_m:g} m (masked)"))
     if has_isobath:
-        what = "shallower: receiver on the seabed" if m.below_seabed == "seabed" else "shallower: masked"
+        what = (
+            "shallower: receiver 1 m above the seabed" if m.below_seabed == "seabed" else "shallower: masked"
+        )
         entries.append(
             (Line2D([], [], color="#1f4e79", lw=0.8, ls="--"), f"{m.depth_m:g} m isobath ({what})")
         )
@@ -593,15 +592,7 @@ def render_tl_map(
         [h for h, _ in entries], [label for _, label in entries], loc="lower left", fontsize=7, framealpha=0.9
     )
     fig.tight_layout()
-    out = Path(out)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out, dpi=dpi)
-    except OSError as exc:
-        raise MuteError(f"cannot write map {out}: {exc}") from exc
-    finally:
-        plt.close(fig)
-    return out
+    return save_figure(fig, out, "map", dpi=dpi)
 
 
 def _touches(
@@ -620,7 +611,8 @@ def _title(m: TLMap, step_db: float) -> str:
         line1 += f" ({m.band_label.removeprefix('broadband ')}, {m.bands_hz.size} bands)"
     if m.ship is not None:
         s = m.ship
-        ship = f"ship: {s.ship_class}, {s.speed_kn:g} kn, {s.length_m:.0f} m (JOMOPANS-ECHO)"
+        model = get_model(m.source_model).title
+        ship = f"ship: {s.ship_class}, {s.speed_kn:g} kn, {s.length_m:.0f} m ({model})"
         if m.source_level_db is not None:
             ship += f", SL {m.source_level_db:.1f} dB re 1 µPa m"
     else:

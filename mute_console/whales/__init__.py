@@ -11,7 +11,13 @@
 """
 
 from mute_console.whales.density import DEFAULT_BANDWIDTHS_M, WhaleDensity, fit_whale_density
-from mute_console.whales.depth import DEFAULT_MAX_DEPTH_M, SRKW_DEPTH, DepthModel, clip_depth
+from mute_console.whales.depth import (
+    DEFAULT_MAX_DEPTH_M,
+    SRKW_DEPTH,
+    DepthModel,
+    clip_depth,
+    depth_over_seabed,
+)
 from mute_console.whales.habitat import Habitat
 from mute_console.whales.motion import (
     MOTION_NAMES,
@@ -24,6 +30,7 @@ from mute_console.whales.motion import (
     WhaleStates,
     WhaleTracks,
     motion_model,
+    simulate_track_groups,
     simulate_tracks,
 )
 from mute_console.whales.placement import (
@@ -31,6 +38,7 @@ from mute_console.whales.placement import (
     habitat_for,
     sample_whales,
     whale_density,
+    whale_draws,
     whales_for_scenario,
 )
 
@@ -51,12 +59,15 @@ __all__ = [
     "WhaleStates",
     "WhaleTracks",
     "clip_depth",
+    "depth_over_seabed",
     "fit_whale_density",
     "fixed_whales",
     "habitat_for",
     "motion_model",
     "sample_whales",
+    "simulate_track_groups",
     "simulate_tracks",
     "whale_density",
+    "whale_draws",
     "whales_for_scenario",
 ]

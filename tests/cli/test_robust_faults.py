@@ -31,12 +31,12 @@ def twin(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     """The small real twin case (30 NM out of Vancouver) as a scenario file and its plan.json."""
     import sim_twin_case as case
 
-    from mute_console.cli.plan_cmd import _write_plan
+    from mute_console.io.plan_file import write_plan
 
     folder = tmp_path_factory.mktemp("twin")
     scenario = folder / "T30.yaml"
     scenario.write_text(yaml.safe_dump(case.scenario_doc()))
-    _write_plan(case.plan(), folder)
+    write_plan(case.plan(), folder)
     return scenario, folder / "plan.json"
 
 
@@ -111,7 +111,7 @@ def test_a_read_only_output_folder_is_found_before_the_work(
 def test_a_full_disk_while_recording_is_one_line_and_a_labelled_partial(
     twin: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from mute_console.sim.recording import partial_path
+    from mute_console.io.mcap_writer import partial_path
 
     scenario, plan = twin
     with tmpfs(tmp_path / "mnt", "96k") as mnt:
@@ -156,8 +156,8 @@ def _wait_for(path: Path, proc: subprocess.Popen[str], timeout_s: float = 300) -
 
 def test_signals_during_simulate_record_and_plan_out(twin: tuple[Path, Path], tmp_path: Path) -> None:
     """Every run is started at once (they share the machine), then signalled at a random point."""
-    from mute_console.sim.recording import partial_path
-    from mute_console.sim.replay import load_recording
+    from mute_console.io.mcap_reader import load_recording
+    from mute_console.io.mcap_writer import partial_path
 
     scenario, plan = twin
     rng = random.Random(SEED)
@@ -236,3 +236,63 @@ def test_signals_during_simulate_record_and_plan_out(twin: tuple[Path, Path], tm
                 assert json.loads((out / "o" / "plan.json").read_bytes())["scenario"] == "T30"
             else:
                 assert load_recording(out / "r.mcap").complete
+
+
+PRECOMPUTE = ["tl", "precompute", "--model", "analytic", "--limit-sources", "40", "--radials", "24",
+              "--radius-km", "4", "--bands", "63", "125", "250", "1000", "--workers", "1", "--no-progress",
+              "--out", "t.nc"]  # fmt: skip
+"""A small analytic table: many quick sources, so a signal lands between part files."""
+
+
+def test_signals_during_tl_precompute_keep_the_parts_and_resume(tmp_path: Path) -> None:
+    """SIGINT / SIGTERM / kill -9 mid-precompute: every saved part stays readable and a rerun finishes
+    the table, equal to an uninterrupted one (same content hash)."""
+    from mute_console.acoustics.tl_table import load_tl_table
+
+    rng = random.Random(SEED)
+    runs = {}
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        out = tmp_path / f"tl-{sig.name}"
+        out.mkdir()
+        runs[sig] = (out, _start(PRECOMPUTE, out))
+    reference = tmp_path / "tl-reference"
+    reference.mkdir()
+    for sig, (out, proc) in runs.items():
+        parts = out / "t.nc.parts"
+        t0 = time.monotonic()
+        while not any(parts.glob("src_*.nc")) and proc.poll() is None:
+            assert time.monotonic() - t0 < 300, "no part file after 300 s"
+            time.sleep(0.02)
+        time.sleep(rng.uniform(0.0, 0.5))
+        if proc.poll() is None:  # a run that finished first is checked as a finished one
+            proc.send_signal(sig)
+    finished = _start(PRECOMPUTE, reference)
+    for sig, (out, proc) in runs.items():
+        _, stderr = proc.communicate(timeout=300)
+        code = proc.returncode
+        assert "Traceback" not in stderr, stderr
+        if sig == signal.SIGKILL:
+            assert code in (0, -signal.SIGKILL)
+        elif code != 0:
+            assert code == (130 if sig == signal.SIGINT else 143), stderr
+            last = [x for x in stderr.splitlines() if x.strip()][-1]
+            assert last in ("interrupted", "terminated (SIGTERM)"), stderr
+        if code != 0:
+            assert not (out / "t.nc").exists()  # an unfinished table is never assembled
+        parts = out / "t.nc.parts"
+        stray = [p.name for p in parts.glob(".*.tmp*")] if parts.exists() else []
+        if sig != signal.SIGKILL:
+            assert not stray, stray  # temporary files are removed on the way out
+    assert finished.wait(timeout=300) == 0, finished.communicate()
+    want = load_tl_table(reference / "t.nc")
+    expected = want.content_hash
+    want.close()
+    for sig, (out, _) in runs.items():
+        again = subprocess.run([str(MUTE), *PRECOMPUTE, "--json"], cwd=out, capture_output=True, text=True,
+                               timeout=300, preexec_fn=_default_sigint)  # fmt: skip
+        assert again.returncode == 0, again.stderr
+        report = json.loads(again.stdout)
+        assert report["n_done_before"] >= 1 or report.get("up_to_date"), report  # the saved parts were reused
+        got = load_tl_table(out / "t.nc")
+        assert got.content_hash == expected, sig.name
+        got.close()

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from mute_console.console.session import ConsoleSession
+from mute_console.io.mcap_reader import load_recording
 from mute_console.planning.plan import Plan
-from mute_console.sim.replay import load_recording
 
 pytestmark = pytest.mark.slow
 
@@ -376,7 +376,7 @@ def cache_app(
 
     import yaml
 
-    from mute_console.console.plan_cache import PlanCache
+    from mute_console.io.plan_cache import PlanCache
     from scene.app import ConsoleApp
 
     tmp = tmp_path_factory.mktemp("cache_app")

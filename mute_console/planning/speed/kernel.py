@@ -3,7 +3,8 @@
 :func:`population_energy` is :meth:`~.problem.SpeedProblem.energy` as one loop:
 leg by leg, every individual reads that leg's ``K`` table rows (the ship's reachable
 window at each substep time) while they are in cache, and no ``[pop, n_sample]``
-temporaries are formed.
+temporaries are formed. The table is received power at the ship's reference speed,
+scaled per leg by ``(v / v_ref)^n`` (the source model's speed term).
 """
 
 from __future__ import annotations
@@ -21,16 +22,20 @@ def population_energy(
     speeds_kn: NDArray[np.float64],
     cells_per_kn: float,
     v_ref_kn: float,
+    speed_exponent: int,
     sample_dt_s: float,
     out: NDArray[np.float64],
 ) -> None:
     """Whale energies (uPa^2 s) into ``out`` (pop, n_whale) for ``speeds_kn`` (pop, n_legs) (kn).
 
-    ``table`` (n_sample, window, n_whale): received power at the reference speed (uPa^2) at the
-    grid nodes of each sample's window; ``window_start`` (n_sample,): the window's first node;
-    ``frac`` (K,): substep positions within a leg; ``cells_per_kn``: grid cells per leg per kn;
-    ``sample_dt_s``: dt / K (s). Sample distances outside a window are clamped to it.
+    ``table`` (n_sample, window, n_whale): received power at the reference speed ``v_ref_kn`` (kn)
+    (uPa^2) at the grid nodes of each sample's window; ``window_start`` (n_sample,): the window's
+    first node; ``frac`` (K,): substep positions within a leg; ``cells_per_kn``: grid cells per
+    leg per kn; ``speed_exponent``: ``n`` of the speed scaling ``(v / v_ref_kn)^n``, compiled as
+    a constant (one compiled version per exponent); ``sample_dt_s``: dt / K (s). Sample distances
+    outside a window are clamped to it.
     """
+    nb.literally(speed_exponent)
     pop, n_legs = speeds_kn.shape
     n_k = frac.size
     width = table.shape[1]
@@ -57,8 +62,11 @@ def population_energy(
                     a = row[i0, w]
                     acc[w] += a + (row[i0 + 1, w] - a) * fr
             x = v / v_ref_kn
-            x2 = x * x
-            factor = x2 * x2 * x2 * sample_dt_s
+            if speed_exponent == 6:  # JOMOPANS-ECHO: three multiplications instead of pow
+                x2 = x * x
+                factor = x2 * x2 * x2 * sample_dt_s
+            else:
+                factor = x**speed_exponent * sample_dt_s
             for w in range(n_whale):
                 out[p, w] += acc[w] * factor
             start[p] = st + d

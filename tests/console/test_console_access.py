@@ -137,10 +137,13 @@ def test_wrong_guesses_lock_a_tab_then_everyone() -> None:
 
 # --------------------------------------------------------------------------- the session refuses viewers
 def test_session_refuses_every_change_from_a_viewer_and_lets_it_scrub(env, field, plan, recording) -> None:
+    from mute_console.console.tradeoff_job import TradeoffJob
+
     session = ConsoleSession(env=env, field=field, access=Access(TOKEN))
     session.open_scenario(plan.scenario, plan=False)  # the server (client None) may
     session.state.set_plan(plan)
     constraints = session.state.constraints
+    job = TradeoffJob(session)
     viewer = 4
     calls = [
         lambda: session.replan(reason="Replan", client=viewer),
@@ -151,18 +154,34 @@ def test_session_refuses_every_change_from_a_viewer_and_lets_it_scrub(env, field
         lambda: session.back_to_scenario(client=viewer),
         lambda: session.open_recording(recording, client=viewer),
         lambda: session.pin_plan(viewer),
+        lambda: session.set_speed_orders(viewer, {"max_orders": 2}),
+        lambda: job.start(client=viewer),
+        lambda: job.plan_eta(plan.optimal.eta_h + 1.0, client=viewer),
     ]
     for call in calls:
         with pytest.raises(AccessDenied):
             call()
     assert session.state.constraints == constraints and session.state.plan is plan
     assert session.mode == "plan" and not session.replanner.busy and session.options.optimizer is None
+    assert session.options.speed_orders is None and job.status.state == "idle" and not job.running
     refused = [e for e in session.audit.entries() if e.client == "tab 4"]
     assert len(refused) == len(calls) and {e.outcome for e in refused} == {"refused"}
     assert session.scrub(0.5 * session.t_end_s) is not None  # watching is allowed
     assert session.access.sign_in(viewer, TOKEN).ok
     assert session.set_constraints(viewer, eta_h=constraints.eta_h + 0.5)
     assert session.state.constraints.eta_h == constraints.eta_h + 0.5
+    session.set_speed_orders(viewer, {"max_orders": 2})
+    assert session.options.speed_orders == {"max_orders": 2}
+    with pytest.raises(MuteError, match="no trade-off curve yet"):  # an operator is told why, in one line
+        job.plan_eta(plan.optimal.eta_h, client=viewer)
+
+
+def test_every_operator_action_has_a_one_line_refusal() -> None:
+    access = Access(TOKEN)
+    for action in OPERATOR_ACTIONS:
+        text = access.refusal(action)
+        assert "\n" not in text and text.startswith("this tab is a viewer: to ")
+        assert OPERATOR_ACTIONS[action] in text
 
 
 # ------------------------------------------------------------------------ two headless tabs, one console
@@ -237,6 +256,95 @@ def test_two_tabs_a_viewer_is_refused_by_the_server_an_operator_replans(token_ap
         while not (state.plan is not plan and state.replan.state == "done") and time.monotonic() < deadline:
             time.sleep(0.2)
         assert state.plan is not plan and state.plan.optimal.eta_h == pytest.approx(new_eta)
+    finally:
+        viewer.close()
+        operator.close()
+
+
+def _sign_in(tab: WsTab) -> None:
+    tab.update("Operator token", TOKEN)
+    time.sleep(0.3)
+    tab.click("Sign in")
+    tab.wait(lambda: not tab.find("Replan").disabled, what="the operator's Replan enabled")
+
+
+def _refused(tab: WsTab, count: int) -> None:
+    tab.wait(
+        lambda: sum("viewer" in str(n.get("props", n)) for n in tab.notifications) >= count,
+        what=f"{count} refusal notices",
+    )
+
+
+@pytest.mark.slow
+def test_two_tabs_the_trade_off_and_speed_orders_are_operator_only(
+    token_app: Any, plan, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from mute_console.console import tradeoff_job
+    from panels.results import CURVE_ETA
+
+    grid = tradeoff_job.eta_grid
+    monkeypatch.setattr(tradeoff_job, "eta_grid", lambda lo, hi, _step: grid(lo, hi, 60.0))  # 5 ETAs
+    app, session, state = token_app, token_app.session, token_app.session.state
+    job = app.panels["results"].tradeoff["job"]
+    viewer, operator = WsTab(app.url), WsTab(app.url)
+    new_inputs = ("Compute trade-off", CURVE_ETA, "Plan this ETA", "Limit speed orders", "Max orders")
+    try:
+        for tab in (viewer, operator):
+            assert all(tab.find(label).disabled for label in new_inputs)  # every tab starts as a viewer
+        _sign_in(operator)
+        operator.wait(lambda: not operator.find("Compute trade-off").disabled, what="Compute enabled")
+        assert not operator.find("Limit speed orders").disabled and not operator.find("Max orders").disabled
+        assert operator.find("Plan this ETA").disabled  # no curve yet
+        assert all(viewer.find(label).disabled for label in new_inputs)
+
+        # a crafted viewer: ticks speed orders, types a limit, starts the trade-off
+        viewer.update("Limit speed orders", True)
+        viewer.update("Max orders", "2")
+        viewer.click("Compute trade-off")
+        _refused(viewer, 2)  # one notice per action: what-if, trade-off
+        time.sleep(1.0)
+        assert job.status.state == "idle" and not job.running and session.options.speed_orders is None
+        viewer.wait(lambda: viewer.find("Limit speed orders").value is False, what="the box set back")
+        assert viewer.find("Max orders").value == "8"
+        refused = {e.action for e in session.audit.entries() if e.outcome == "refused"}
+        assert {"what-if", "trade-off"} <= refused
+
+        # the operator computes the curve and shows one of its points
+        operator.click("Compute trade-off")
+        operator.wait(lambda: job.status.state in ("done", "failed"), timeout_s=900.0, what="the trade-off")
+        assert job.status.state == "done", job.status.message
+        operator.wait(lambda: not operator.find("Plan this ETA").disabled, what="Plan this ETA enabled")
+        assert viewer.find("Plan this ETA").disabled and viewer.find(CURVE_ETA).disabled
+        pick = next(f"{p.eta_h:g}" for p in job.result.feasible() if abs(p.eta_h - plan.optimal.eta_h) > 0.2)
+        viewer.click("Plan this ETA")  # a crafted viewer again
+        _refused(viewer, 3)
+        time.sleep(1.0)
+        assert state.plan is plan
+        assert any(e.action == "plan-eta" and e.outcome == "refused" for e in session.audit.entries())
+        operator.update(CURVE_ETA, pick)
+        time.sleep(0.3)
+        operator.click("Plan this ETA")
+        operator.wait(lambda: state.plan is not plan, what="the plan at the picked ETA")
+        assert state.plan.optimal.eta_h == pytest.approx(float(pick))
+        assert state.constraints.eta_h == float(pick)
+
+        # the operator's speed orders reach its Replan (then it cancels); the viewer's copy stays its own
+        operator.update("Limit speed orders", True)
+        operator.update("Max orders", "2")
+        time.sleep(0.3)
+        operator.click("Replan")
+        operator.wait(lambda: state.replan.state == "running", what="the replan with speed orders")
+        assert session.options.speed_orders is not None and session.options.speed_orders["max_orders"] == 2
+        limits = session.planning_scenario().speed_constraints()
+        assert limits is not None and limits.max_orders == 2
+        assert viewer.find("Limit speed orders").value is False
+        viewer.click("Cancel")  # crafted: refused, the replan runs on
+        time.sleep(1.0)
+        assert state.replan.state == "running"
+        assert any(e.action == "cancel" and e.outcome == "refused" for e in session.audit.entries())
+        operator.click("Cancel")
+        operator.wait(lambda: state.replan.state == "cancelled", what="the operator's cancel")
+        assert state.plan.optimal.eta_h == pytest.approx(float(pick))  # the curve's plan stays
     finally:
         viewer.close()
         operator.close()

@@ -1,8 +1,8 @@
 """Access in a real browser (headless Chromium, Playwright): a viewer cannot replan, an operator can.
 
-One console with an operator token, two tabs. The viewer's What-if fields and
-Replan are disabled on its page, a forced click on them changes nothing, and
-its slider still scrubs; the other tab signs in with the token, replans, and
+One console with an operator token, two tabs. The viewer's What-if fields,
+Replan and Compute trade-off are disabled on its page, a forced click on them
+changes nothing, and its slider still scrubs; the other tab signs in with the token, replans, and
 stays signed in across a reload. Screenshots go to ``test-artifacts/``.
 """
 
@@ -41,6 +41,10 @@ def replan_button(page: Any) -> Any:
     return page.get_by_role("button", name="Replan")
 
 
+def compute_button(page: Any) -> Any:
+    return page.get_by_role("button", name="Compute trade-off")
+
+
 def test_a_viewer_cannot_replan_an_operator_can(
     browser: Any, token_app: Any, plan: Plan, artifacts: Path
 ) -> None:
@@ -53,15 +57,18 @@ def test_a_viewer_cannot_replan_an_operator_can(
         wait_for(lambda: replan_button(viewer).is_disabled(), what="the viewer's Replan disabled")
         assert input_of(viewer, "ETA (h)").is_disabled()
         assert viewer.get_by_role("button", name="Reload").is_disabled()
-        # a forced click on the disabled button and the viewer's slider
+        assert compute_button(viewer).is_disabled()
+        # forced clicks on the disabled buttons, and the viewer's slider
         replan_button(viewer).dispatch_event("click")
+        compute_button(viewer).dispatch_event("click")
         slider_of(viewer, "Time (h)").scroll_into_view_if_needed()
         box = slider_of(viewer, "Time (h)").bounding_box()
         viewer.mouse.click(box["x"] + 0.4 * box["width"], box["y"] + box["height"] / 2)
         wait_for(lambda: state.clock > 0.0, what="the viewer's scrub")
         viewer.wait_for_timeout(1500)
         assert state.plan is plan and state.replan.state != "running"
-        assert not any(e.action == "replan" and e.outcome == "started" for e in session.audit.entries())
+        assert not any(e.outcome == "started" for e in session.audit.entries())
+        assert token_app.panels["results"].tradeoff["job"].status.state == "idle"
         screenshot(viewer, artifacts / "console_access_viewer.png")
 
         operator = open_page(browser, token_app)
@@ -71,7 +78,8 @@ def test_a_viewer_cannot_replan_an_operator_can(
         operator.get_by_text("this tab can change the voyage", exact=False).first.wait_for()
         wait_for(lambda: not replan_button(operator).is_disabled(), what="the operator's Replan enabled")
         assert input_of(operator, "Operator token").input_value() == ""
-        assert replan_button(viewer).is_disabled()  # the viewer's tab is unchanged
+        assert not compute_button(operator).is_disabled()
+        assert replan_button(viewer).is_disabled() and compute_button(viewer).is_disabled()  # unchanged
 
         operator.reload()  # a reload is a new connection: the browser's session key signs it in again
         operator.get_by_text("MUTE console").first.wait_for()

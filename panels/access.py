@@ -1,12 +1,13 @@
 """Access panel: this tab's role, and the operator token to sign in with (``mute serve --token-file``).
 
 Shown only when the console has a token. Every tab starts as a viewer;
-typing the token and pressing Sign in makes it an operator (the What-if,
-Scenario and Live / replay controls and the Pin button come on in that tab
-only). The field is cleared at once; viser has no password input, so what
-is typed shows until then. The browser keeps a random session key (never the
-token) so a reload or reconnect stays signed in; Sign out forgets it. The
-token itself is never logged: the audit trail says who signed in or failed.
+typing the token and pressing Sign in makes it an operator (the What-if
+controls with the speed orders, the ETA trade-off's, the Scenario and Live /
+replay controls and the Pin button come on in that tab only). The field is
+cleared at once; viser has no password input, so what is typed shows until
+then. The browser keeps a random session key (never the token) so a reload
+or reconnect stays signed in; Sign out forgets it. The token itself is never
+logged: the audit trail says who signed in or failed.
 """
 
 from __future__ import annotations
@@ -32,9 +33,13 @@ RESUME_TIMEOUT_S = 120.0
 
 VIEWER_TEXT = (
     "**Viewer**: you can watch, scrub the timeline and change your own view. "
-    "What-if, Replan, scenarios, recordings and pins need the operator token."
+    "What-if and speed orders, Replan, the ETA trade-off, scenarios, recordings and pins need the "
+    "operator token."
 )
-OPERATOR_TEXT = "**Operator**: this tab can change the voyage (what-if, Replan, scenarios, recordings)."
+OPERATOR_TEXT = (
+    "**Operator**: this tab can change the voyage (what-if, Replan, the ETA trade-off, scenarios, "
+    "recordings)."
+)
 
 
 def role_markdown(role: Role) -> str:

@@ -348,6 +348,10 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
             return
         session.audit.record(client, "trade-off", "started" if ok else "refused", job.status.message)
 
+    @t_eta.on_update
+    def _(_event: viser.GuiEvent) -> None:
+        """Nothing to do: Plan this ETA reads the tab's choice (a viewer's crafted choice is set back)."""
+
     @t_plan.on_click
     def _(event: viser.GuiEvent) -> None:
         client = event.client_id

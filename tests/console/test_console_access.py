@@ -315,11 +315,18 @@ def test_two_tabs_the_trade_off_and_speed_orders_are_operator_only(
         assert job.status.state == "done", job.status.message
         operator.wait(lambda: not operator.find("Plan this ETA").disabled, what="Plan this ETA enabled")
         assert viewer.find("Plan this ETA").disabled and viewer.find(CURVE_ETA).disabled
-        pick = next(f"{p.eta_h:g}" for p in job.result.feasible() if abs(p.eta_h - plan.optimal.eta_h) > 0.2)
-        viewer.click("Plan this ETA")  # a crafted viewer again
+        shown = app.panels["results"].tradeoff["eta"].value  # the knee, or the first ETA
+        pick = next(
+            f"{p.eta_h:g}"
+            for p in job.result.feasible()
+            if abs(p.eta_h - plan.optimal.eta_h) > 0.2 and f"{p.eta_h:g}" != shown
+        )
+        viewer.update(CURVE_ETA, pick)  # a crafted viewer again
+        viewer.click("Plan this ETA")
         _refused(viewer, 3)
         time.sleep(1.0)
         assert state.plan is plan
+        viewer.wait(lambda: viewer.find(CURVE_ETA).value == shown, what="the viewer's ETA set back")
         assert any(e.action == "plan-eta" and e.outcome == "refused" for e in session.audit.entries())
         operator.update(CURVE_ETA, pick)
         time.sleep(0.3)

@@ -17,6 +17,9 @@ and baseline J_s and the fuel estimate against the ETA, the knee named above.
 viser's charts report no clicks on a point, so a point is picked from the ETA
 dropdown (the curve's feasible ETAs) and "Plan this ETA" sets that ETA and
 shows the trade-off's own plan for it (the point on the curve, at once).
+Compute, the dropdown, Plan this ETA and Pin are per tab
+(:mod:`panels.per_client`), disabled in a viewer's tab; the session refuses
+a viewer's request too.
 """
 
 from __future__ import annotations
@@ -28,11 +31,13 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
+from mute_console.console.access import AccessDenied
 from mute_console.console.levels import REFERENCE_LEVELS, as_gaps, axis_range_db, heard
 from mute_console.console.series import ResultSeries
 from mute_console.console.tradeoff_job import TradeoffJob
 from mute_console.errors import MuteError
 from mute_console.planning.tradeoff import Tradeoff
+from panels.per_client import TabElement
 
 if TYPE_CHECKING:
     from scene.app import ConsoleApp
@@ -255,33 +260,59 @@ def tradeoff_chart(t: Tradeoff) -> tuple[tuple[NDArray[np.float64], ...], tuple[
     return data, series
 
 
+CURVE_ETA = "ETA on the curve (h)"
+"""Label of the trade-off's ETA dropdown (the what-if panel's field is "ETA (h)")."""
+
+
 @dataclass
 class ResultsPanel:
     folder: viser.GuiFolderHandle
     table: viser.GuiMarkdownHandle
     history: viser.GuiMarkdownHandle
-    pin: viser.GuiButtonHandle
+    pin: TabElement
     legend: viser.GuiHtmlHandle
     charts: dict[str, viser.GuiUplotHandle] = field(default_factory=dict)
     tradeoff: dict[str, Any] = field(default_factory=dict)
-    """The trade-off folder's elements (``status``, ``compute``, ``eta``, ``plan``, ``chart``) and ``job``."""
+    """The trade-off folder's elements (``status``, ``chart``; per tab ``compute``, ``eta``, ``plan``) and
+    ``job``."""
 
 
 def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
     session = app.session
     with server.gui.add_folder("Results") as folder:
         table = server.gui.add_markdown(results_markdown(None), order=0.0)
-        with server.gui.add_folder("Plan history", order=0.1):
-            history = server.gui.add_markdown(session.history.markdown())
-            pin = server.gui.add_button("Pin current plan", hint="keep it in the history for comparison")
+        with server.gui.add_folder("Plan history", order=0.1) as history_folder:
+            history = server.gui.add_markdown(session.history.markdown(), order=1.0)
         legend = server.gui.add_html("", order=0.2)
         with server.gui.add_folder("ETA trade-off", order=0.15) as t_folder:
-            t_status = server.gui.add_markdown("")
-            t_compute = server.gui.add_button(
-                "Compute trade-off", hint="exact DP at the scenario's ETA ± 2 h, every 30 min (minutes)"
-            )
-            t_eta = server.gui.add_dropdown("ETA (h)", ["-"], initial_value="-", disabled=True)
-            t_plan = server.gui.add_button("Plan this ETA", disabled=True, hint="set this ETA and replan")
+            t_status = server.gui.add_markdown("", order=1.0)
+    tabs = app.tabs
+    pin = tabs.add(
+        history_folder,
+        lambda g: g.add_button("Pin current plan", hint="keep it in the history for comparison", order=2.0),
+        action="pin",
+    )
+    t_compute = tabs.add(
+        t_folder,
+        lambda g: g.add_button(
+            "Compute trade-off",
+            hint="exact DP at the scenario's ETA ± 2 h, every 30 min (minutes)",
+            order=2.0,
+        ),
+        action="trade-off",
+    )
+    t_eta = tabs.add(
+        t_folder,
+        lambda g: g.add_dropdown(CURVE_ETA, ["-"], initial_value="-", disabled=True, order=3.0),
+        action="plan-eta", value="-", disabled=True,
+    )  # fmt: skip
+    t_plan = tabs.add(
+        t_folder,
+        lambda g: g.add_button(
+            "Plan this ETA", disabled=True, hint="set this ETA and show its plan", order=4.0
+        ),
+        action="plan-eta", disabled=True,
+    )  # fmt: skip
     panel = ResultsPanel(folder, table, history, pin, legend)
     job = TradeoffJob(session)
     panel.tradeoff = {"status": t_status, "compute": t_compute, "eta": t_eta, "plan": t_plan, "chart": None}
@@ -297,9 +328,8 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
         if not ok:
             return
         options = [f"{p.eta_h:g}" for p in ok]
-        t_eta.options = options
         knee = j.result.knee
-        t_eta.value = f"{knee.eta_h:g}" if knee is not None else options[0]
+        t_eta.set(options=options, value=f"{knee.eta_h:g}" if knee is not None else options[0])
         t_eta.disabled = t_plan.disabled = False
         if panel.tradeoff["chart"] is not None:
             panel.tradeoff["chart"].remove()
@@ -320,39 +350,42 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
 
     @t_compute.on_click
     def _(event: viser.GuiEvent) -> None:
-        client = event.client.client_id if event.client is not None else None
-        ok = job.start()
+        client = event.client_id
+        try:
+            ok = job.start(client=client)
+        except AccessDenied as exc:
+            tabs.notify(client, "Viewer", str(exc))
+            return
         session.audit.record(client, "trade-off", "started" if ok else "refused", job.status.message)
+
+    @t_eta.on_update
+    def _(_event: viser.GuiEvent) -> None:
+        """Nothing to do: Plan this ETA reads the tab's choice (a viewer's crafted choice is set back)."""
 
     @t_plan.on_click
     def _(event: viser.GuiEvent) -> None:
-        client = event.client.client_id if event.client is not None else None
+        client = event.client_id
         try:
-            eta = float(t_eta.value)
-        except ValueError:
+            eta = float(t_eta.value_of(client))
+        except (TypeError, ValueError):
             return
-        result = job.result
-        chosen = (
-            None
-            if result is None
-            else next((p for e, p in result.plans.items() if abs(e - eta) < 1e-9), None)
-        )
-        if chosen is None or session.mode != "plan" or not session.set_constraints(client, eta_h=eta):
-            return
-        session.state.set_plan(chosen)
-        session.audit.record(
-            client, "trade-off", "planned", f"ETA {eta:g} h: J_s {chosen.optimal_exposure.j_s_db:.2f} dB"
-        )
+        try:
+            job.plan_eta(eta, client=client)
+        except AccessDenied as exc:
+            tabs.notify(client, "Viewer", str(exc))
+        except MuteError as exc:
+            tabs.notify(client, "Trade-off", str(exc))
 
     @pin.on_click
     def _(event: viser.GuiEvent) -> None:
         try:
-            record = session.history.pin()
+            session.pin_plan(event.client_id)
+        except AccessDenied as exc:
+            app.tabs.notify(event.client_id, "Viewer", str(exc))
+            return
         except MuteError as exc:
             session.state.notify("warning", str(exc))
             return
-        client = event.client.client_id if event.client is not None else None
-        session.audit.record(client, "pin", "done", f"plan {record.number}")
         history.content = session.history.markdown()
 
     def show(_s: Any = None) -> None:

@@ -15,18 +15,24 @@ kn per 10 min, minimum time between orders in min, maximum number of orders;
 an empty field is no limit), applied at Replan when "Limit speed orders" is
 ticked, and dropped when it is not (the paper's free profile). The DP meets
 them exactly, the GA by repair.
+
+The inputs and buttons, speed orders included, are per tab
+(:mod:`panels.per_client`): each tab types into its own fields, disabled in
+a viewer's tab; what is applied shows in every tab. Replan reads the speed
+orders of the tab that pressed it.
 """
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import viser
 
-from mute_console.console.what_if_input import fmt, read_speed_orders, read_what_if
+from mute_console.console.access import AccessDenied
+from mute_console.console.what_if_input import fmt, read_number, read_speed_orders, read_what_if
 from mute_console.sim.state import Constraints, ReplanStatus
+from panels.per_client import TabElement
 
 if TYPE_CHECKING:
     from scene.app import ConsoleApp
@@ -55,20 +61,20 @@ LABELS: dict[str, str] = {
 
 @dataclass
 class WhatIfPanel:
-    eta: viser.GuiTextHandle
-    speed_min: viser.GuiTextHandle
-    speed_max: viser.GuiTextHandle
-    planner: viser.GuiDropdownHandle[str]
-    budget: viser.GuiTextHandle
-    whale_model: viser.GuiDropdownHandle[str]
-    input_status: viser.GuiMarkdownHandle
+    eta: TabElement
+    speed_min: TabElement
+    speed_max: TabElement
+    planner: TabElement
+    budget: TabElement
+    whale_model: TabElement
+    input_status: TabElement
     applied: viser.GuiMarkdownHandle
-    replan: viser.GuiButtonHandle
-    cancel: viser.GuiButtonHandle
+    replan: TabElement
+    cancel: TabElement
     progress: viser.GuiProgressBarHandle
     status: viser.GuiMarkdownHandle
-    orders_on: viser.GuiCheckboxHandle | None = None
-    orders: dict[str, viser.GuiTextHandle] | None = None
+    orders_on: TabElement | None = None
+    orders: dict[str, TabElement] | None = None
 
 
 def speed_orders_text(sc: Any) -> str:
@@ -115,39 +121,63 @@ def applied_markdown(plan: Any, c: Constraints | None, optimizer: str | None, mo
 def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
     session = app.session
     state = session.state
+    tabs = app.tabs
     c = state.constraints or Constraints(12.0, 8.0, 16.0)
-    with server.gui.add_folder("What-if"):
-        eta = server.gui.add_text(LABELS["eta_h"], fmt(c.eta_h), hint="arrival time after departure (h)")
-        speed_min = server.gui.add_text(LABELS["speed_min_kn"], fmt(c.speed_min_kn), hint="knots")
-        speed_max = server.gui.add_text(LABELS["speed_max_kn"], fmt(c.speed_max_kn), hint="knots")
-        planner = server.gui.add_dropdown("Planner", list(PLANNERS), initial_value="scenario's own")
-        budget = server.gui.add_text(
-            LABELS["time_budget_s"], "60", hint="speed optimiser time budget (s, GA)"
-        )
-        whale_model = server.gui.add_dropdown(
-            "Whale model", list(WHALE_MODELS), initial_value="scenario's own"
-        )
-        with server.gui.add_folder("Speed orders"):
-            orders_on = server.gui.add_checkbox(
-                "Limit speed orders", False, hint="plan a profile the bridge can sail (applied at Replan)"
-            )
-            orders = {
-                "max_change_kn_per_10min": server.gui.add_text(
-                    "Rate (kn per 10 min)", "1", hint="fastest speed change; empty: no limit"
-                ),
-                "min_interval_min": server.gui.add_text(
-                    "Min between orders (min)", "30", hint="hold each ordered speed this long; empty: none"
-                ),
-                "max_orders": server.gui.add_text(
-                    "Max orders", "8", hint="speed orders after departure; empty: any"
-                ),
-            }
-        input_status = server.gui.add_markdown("")
-        applied = server.gui.add_markdown("")
-        replan = server.gui.add_button("Replan", color="green", hint="plan the voyage with these settings")
-        cancel = server.gui.add_button("Cancel", color="red", disabled=True, hint="stop the running replan")
-        progress = server.gui.add_progress_bar(0.0, animated=False)
-        status = server.gui.add_markdown(status_markdown(state.replan))
+    planner0 = next((k for k, v in PLANNERS.items() if v == session.options.optimizer), "scenario's own")
+    with server.gui.add_folder("What-if") as folder:
+        orders_folder = server.gui.add_folder("Speed orders", order=6.5)
+        applied = server.gui.add_markdown("", order=8.0)
+        progress = server.gui.add_progress_bar(0.0, animated=False, order=11.0)
+        status = server.gui.add_markdown(status_markdown(state.replan), order=12.0)
+
+    def per_tab(build: Any, action: str | None = "what-if", where: Any = folder, **kwargs: Any) -> TabElement:
+        return tabs.add(where, build, action=action, **kwargs)
+
+    def text(label: str, value: str, hint: str, order: float, where: Any = folder) -> TabElement:
+        return per_tab(lambda g: g.add_text(label, value, hint=hint, order=order), where=where, value=value)
+
+    def dropdown(label: str, options: list[str], value: str, order: float) -> TabElement:
+        build = lambda g: g.add_dropdown(label, options, initial_value=value, order=order)  # noqa: E731
+        return per_tab(build, mirror=True, value=value)
+
+    eta = text(LABELS["eta_h"], fmt(c.eta_h), "arrival time after departure (h)", 1.0)
+    speed_min = text(LABELS["speed_min_kn"], fmt(c.speed_min_kn), "knots", 2.0)
+    speed_max = text(LABELS["speed_max_kn"], fmt(c.speed_max_kn), "knots", 3.0)
+    planner = dropdown("Planner", list(PLANNERS), planner0, 4.0)
+    budget = text(LABELS["time_budget_s"], "60", "speed optimiser time budget (s, GA)", 5.0)
+    whale_model = dropdown("Whale model", list(WHALE_MODELS), "scenario's own", 6.0)
+    orders_on = per_tab(
+        lambda g: g.add_checkbox(
+            "Limit speed orders", False, hint="plan a profile the bridge can sail (applied at Replan)",
+            order=1.0,
+        ),
+        where=orders_folder, value=False,
+    )  # fmt: skip
+    orders = {
+        "max_change_kn_per_10min": text(
+            "Rate (kn per 10 min)", "1", "fastest speed change; empty: no limit", 2.0, orders_folder
+        ),
+        "min_interval_min": text(
+            "Min between orders (min)",
+            "30",
+            "hold each ordered speed this long; empty: none",
+            3.0,
+            orders_folder,
+        ),
+        "max_orders": text("Max orders", "8", "speed orders after departure; empty: any", 4.0, orders_folder),
+    }
+    input_status = per_tab(lambda g: g.add_markdown("", order=7.0), action=None)
+    replan = per_tab(
+        lambda g: g.add_button(
+            "Replan", color="green", hint="plan the voyage with these settings", order=9.0
+        ),
+        action="replan",
+    )
+    cancel = per_tab(
+        lambda g: g.add_button("Cancel", color="red", disabled=True, hint="stop the running replan",
+                               order=10.0),
+        action="cancel", disabled=True,
+    )  # fmt: skip
     panel = WhatIfPanel(
         eta, speed_min, speed_max, planner, budget, whale_model, input_status, applied, replan, cancel,
         progress, status, orders_on, orders,
@@ -155,110 +185,133 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
 
     fields = {"eta_h": eta, "speed_min_kn": speed_min, "speed_max_kn": speed_max}
     texts = {**fields, "time_budget_s": budget}
-    lock = threading.Lock()
-    timer: list[threading.Timer | None] = [None]
-    last_client: list[int | None] = [None]
+
+    def chosen_options() -> tuple[str | None, str | None]:
+        return PLANNERS[planner.value], WHALE_MODELS[whale_model.value]
 
     def show_applied() -> None:
-        optimizer = PLANNERS[planner.value] or (
+        optimizer, motion = chosen_options()
+        optimizer = optimizer or (
             state.scenario.optimizer.speed_optimizer if state.scenario is not None else None
         )
-        motion = WHALE_MODELS[whale_model.value] or (
-            state.scenario.whales.motion if state.scenario is not None else None
-        )
+        motion = motion or (state.scenario.whales.motion if state.scenario is not None else None)
         plan = state.plan if session.mode != "replay" else None
         applied.content = applied_markdown(plan, state.constraints, optimizer, motion)
 
+    def show_value(name: str, element: TabElement, value: float) -> None:
+        """``value`` in every tab's field ``name``, unless that field already reads it (as typed)."""
+        with tabs.lock:
+            element.props["value"] = fmt(value)  # what tabs that connect later show
+        for cid, handle in element.items():
+            if read_number(name, str(handle.value))[0] != value:
+                element.set_copy(cid, value=fmt(value))
+
     def show_constraints(_topic: str, new: Any) -> None:
-        """A change of the shared constraints: show it, unless the field already reads that value."""
+        """A change of the shared constraints: show it in every tab (and what is still not applied there)."""
         if new is not None:
-            read = read_what_if({k: h.value for k, h in fields.items()})
-            for name, handle in fields.items():
-                value = float(getattr(new, name))
-                if read.values.get(name) != value:
-                    handle.value = fmt(value)
+            for name, element in fields.items():
+                show_value(name, element, float(getattr(new, name)))
+            for cid, _note in input_status.items():
+                read = read_what_if({k: str(h.value_of(cid)) for k, h in texts.items()})
+                input_status.set_copy(cid, content=input_markdown(read.message))
         show_applied()
 
-    def apply_fields() -> str:
-        """Read every field; apply the constraints that changed (together). Why not, if refused."""
-        with lock:
-            if timer[0] is not None:
-                timer[0].cancel()
-                timer[0] = None
-        read = read_what_if({k: h.value for k, h in texts.items()})
-        input_status.content = input_markdown(read.message)
+    def apply_fields(client: int | None) -> str:
+        """Read tab ``client``'s fields; apply the constraints that changed (together); why not, if not."""
+        tabs.cancel(("what-if", client))
+        read = read_what_if({k: str(h.value_of(client)) for k, h in texts.items()})
+        input_status.set_copy(client, content=input_markdown(read.message))
         if not read.ok:
             return read.message
-        session.options.time_budget_s = read.values["time_budget_s"]
+        o = session.options
+        session.set_options(client, optimizer=o.optimizer, whale_motion=o.whale_motion,
+                            time_budget_s=read.values["time_budget_s"])  # fmt: skip
+        show_value("time_budget_s", budget, read.values["time_budget_s"])
         current = state.constraints
         if current is None:
             return ""
         changes = {n: v for n, v in read.values.items() if n in fields and v != float(getattr(current, n))}
-        if changes and not session.set_constraints(last_client[0], **changes):
+        if changes and not session.set_constraints(client, **changes):
             return "the shared state refused the change"
         show_applied()
         return ""
 
+    def settled(client: int | None) -> None:
+        try:
+            apply_fields(client)
+        except AccessDenied as exc:  # signed out while typing
+            tabs.notify(client, "Viewer", str(exc))
+
     def on_field(event: viser.GuiEvent) -> None:
-        if event.client is None:  # our own update from the state
-            return
-        last_client[0] = event.client.client_id
-        with lock:  # typing sends every keystroke: apply once the value has settled
-            if timer[0] is not None:
-                timer[0].cancel()
-            timer[0] = threading.Timer(SETTLE_S, apply_fields)
-            timer[0].daemon = True
-            timer[0].start()
+        client = event.client_id  # typing sends every keystroke: apply once the value has settled
+        tabs.debounce(("what-if", client), SETTLE_S, lambda: settled(client))
 
-    for handle in texts.values():
-        handle.on_update(on_field)
+    for element in texts.values():
+        element.on_update(on_field)
 
-    def read_orders() -> str:
-        """Put the speed-order settings into the planner options; why not, if they do not read."""
-        if not orders_on.value:
-            session.options.speed_orders = "off"
-            return ""
-        values, problems = read_speed_orders({k: h.value for k, h in orders.items()})
-        if problems:
-            return "; ".join(problems)
-        session.options.speed_orders = values
-        return ""
+    def read_orders(client: int | None) -> tuple[dict[str, Any] | Literal["off"], str]:
+        """Tab ``client``'s speed orders as planner options ("off": unticked), and why they do not read."""
+        if not orders_on.value_of(client):
+            return "off", ""
+        values, problems = read_speed_orders({k: str(h.value_of(client)) for k, h in orders.items()})
+        return values, "; ".join(problems)
 
-    def sync_options() -> None:
-        session.options.optimizer = PLANNERS[planner.value]  # type: ignore[assignment]
-        session.options.whale_motion = WHALE_MODELS[whale_model.value]  # type: ignore[assignment]
-        read = read_what_if({"time_budget_s": budget.value})
-        if read.ok:
-            session.options.time_budget_s = read.values["time_budget_s"]
+    def on_orders(event: viser.GuiEvent) -> None:
+        """A tab changed its speed orders: say under its fields if they do not read (applied at Replan)."""
+        client = event.client_id
+        _values, problem = read_orders(client)
+        if not problem:
+            problem = read_what_if({k: str(h.value_of(client)) for k, h in texts.items()}).message
+        input_status.set_copy(client, content=input_markdown(problem))
+
+    for element in (orders_on, *orders.values()):
+        element.on_update(on_orders)
+
+    def sync_options(client: int | None = None) -> None:
+        optimizer, motion = chosen_options()
+        read = read_what_if({"time_budget_s": str(budget.value_of(client))})
+        session.set_options(
+            client, optimizer=optimizer, whale_motion=motion,  # type: ignore[arg-type]
+            time_budget_s=read.values.get("time_budget_s"),
+        )  # fmt: skip
         show_applied()
 
     def on_option(event: viser.GuiEvent) -> None:
-        sync_options()
-        if event.client is not None:
-            session.audit.record(
-                event.client.client_id, "what-if", "applied",
-                f"planner {planner.value}, whale model {whale_model.value}",
-            )  # fmt: skip
+        try:
+            sync_options(event.client_id)
+        except AccessDenied as exc:
+            tabs.notify(event.client_id, "Viewer", str(exc))
+            return
+        session.audit.record(
+            event.client_id, "what-if", "applied", f"planner {planner.value}, whale model {whale_model.value}"
+        )
 
-    for handle in (planner, whale_model):
-        handle.on_update(on_option)
+    for element in (planner, whale_model):
+        element.on_update(on_option)
 
     @replan.on_click
     def _(event: viser.GuiEvent) -> None:
-        client = event.client.client_id if event.client is not None else None
-        last_client[0] = client
-        problem = apply_fields() or read_orders()
-        if problem:
-            input_status.content = input_markdown(problem)
-            session.audit.record(client, "replan", "refused", problem)
-            state.notify("error", f"not replanned: {problem}")
-            return
-        sync_options()
-        session.replan(reason="Replan", client=client)
+        client = event.client_id
+        try:
+            values, orders_problem = read_orders(client)
+            problem = apply_fields(client) or orders_problem
+            if problem:
+                input_status.set_copy(client, content=input_markdown(problem))
+                session.audit.record(client, "replan", "refused", problem)
+                state.notify("error", f"not replanned: {problem}")
+                return
+            session.set_speed_orders(client, values)
+            sync_options(client)
+            session.replan(reason="Replan", client=client)
+        except AccessDenied as exc:
+            tabs.notify(client, "Viewer", str(exc))
 
     @cancel.on_click
     def _(event: viser.GuiEvent) -> None:
-        session.cancel_replan(event.client.client_id if event.client is not None else None)
+        try:
+            session.cancel_replan(event.client_id)
+        except AccessDenied as exc:
+            tabs.notify(event.client_id, "Viewer", str(exc))
 
     def show_status(_topic: str, st: ReplanStatus) -> None:
         running = st.state == "running"
@@ -273,7 +326,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
 
     def show_scenario(_topic: str, sc: Any) -> None:
         if sc is not None:
-            budget.value = fmt(float(sc.optimizer.time_budget_s))
+            show_value("time_budget_s", budget, float(sc.optimizer.time_budget_s))
             limits = sc.speed_constraints()
             orders_on.value = limits is not None
             if limits is not None:
@@ -283,7 +336,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
                     fmt(limits.min_interval_min) if limits.min_interval_min else ""
                 )
                 orders["max_orders"].value = "" if limits.max_orders is None else str(limits.max_orders)
-            session.options.speed_orders = None  # the scenario's own until Replan reads the fields
+            session.set_speed_orders(None, None)  # the scenario's own until Replan reads the fields
             sync_options()
 
     state.subscribe("constraints", show_constraints)

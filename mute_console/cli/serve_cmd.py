@@ -1,12 +1,15 @@
 """``mute serve``: the operator console in the browser (viser), on one scenario, a recording or a live twin.
 
-Binds to 127.0.0.1 by default; any other address prints a warning (the
-console has no authentication). The scenario's plan is taken from the plan
-cache or planned in the background while the console is already up
-(progress in the What-if panel). ``--replay`` shows a recording, ``--live``
-runs the twin in real time, ``--ros`` also serves it over ROS 2; with
-``--ais-udp PORT`` live AIS (NMEA over UDP) drives the twin's ship (``!AIVDO`` or
-``--own-mmsi``) and shows the other vessels. Runs until Ctrl-C.
+Binds to 127.0.0.1 by default; any other address prints a warning.
+``--token-file F`` makes every tab a viewer until it signs in with the
+token in F (the Access panel; see docs/console.md, "Access"): viewers
+watch and scrub, operators change what-if settings and replan. The
+scenario's plan is taken from the plan cache or planned in the background
+while the console is already up (progress in the What-if panel).
+``--replay`` shows a recording, ``--live`` runs the twin in real time,
+``--ros`` also serves it over ROS 2; with ``--ais-udp PORT`` live AIS (NMEA
+over UDP) drives the twin's ship (``!AIVDO`` or ``--own-mmsi``) and shows
+the other vessels. Runs until Ctrl-C.
 """
 
 from __future__ import annotations
@@ -56,6 +59,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="live: simulated s per wall s (default 60)",
     )  # fmt: skip
     parser.add_argument("--no-plan-cache", action="store_true", help="always plan, never reuse a stored plan")
+    parser.add_argument(
+        "--token-file", default=None, metavar="F",
+        help="file holding the operator token: tabs without it are viewers (watch and scrub only)",
+    )  # fmt: skip
     add_ais_flags(parser, "live: ")
     parser.add_argument(
         "--ensemble", type=int_in(0, 200), default=20, metavar="N",
@@ -66,13 +73,19 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     parser.set_defaults(func=_serve_with_ais)
 
 
-def check_host(host: str) -> str | None:
-    """The warning to print for ``host`` (None for a loopback address)."""
+def check_host(host: str, token: bool = False) -> str | None:
+    """The warning to print for ``host`` (None for a loopback address); ``token``: --token-file is set."""
     if host in LOCAL_HOSTS:
         return None
+    if token:
+        return (
+            f"binding to {host}: anyone who can reach this machine can watch the voyage; changing it needs "
+            "the operator token, which travels as plain text over HTTP (use an SSH tunnel or a TLS proxy "
+            "on networks you do not trust)"
+        )
     return (
         f"binding to {host}: the console has no authentication; anyone who can reach this machine "
-        "can see and change the voyage"
+        "can see and change the voyage (--token-file makes them viewers)"
     )
 
 
@@ -129,6 +142,13 @@ def _serve(args: argparse.Namespace, receiver: Any = None) -> int:
     from mute_console.errors import MuteError
     from mute_console.paths import SCENARIOS_DIR
 
+    token = None
+    if args.token_file is not None:
+        from mute_console.console.access import read_token_file
+
+        token, notes = read_token_file(args.token_file)
+        for note in notes:
+            print(f"warning: {note}", file=sys.stderr)
     check_bind(args.host)
     if args.replay is not None and (args.live or args.ros):
         raise MuteError("--replay shows a recording; it cannot be combined with --live or --ros")
@@ -138,10 +158,11 @@ def _serve(args: argparse.Namespace, receiver: Any = None) -> int:
 
         check_real_time_factor(args.real_time_factor)
     scenario_path = Path(args.scenario) if args.scenario else SCENARIOS_DIR / "C1M2.yaml"
-    warning = check_host(args.host)
+    warning = check_host(args.host, token=token is not None)
     if warning:
         print(f"warning: {warning}", file=sys.stderr)
 
+    from mute_console.console.access import Access
     from mute_console.console.session import ConsoleSession
     from mute_console.data.environment import load_environment
     from mute_console.io.plan_cache import PlanCache
@@ -154,7 +175,9 @@ def _serve(args: argparse.Namespace, receiver: Any = None) -> int:
         check_against_environment(scenario, env)
     depth = scenario.environment.source_depth_m if scenario is not None else 6.0
     field = tl_field_from_args(args, depth)
-    session = ConsoleSession(env=env, field=field, plan_cache=None if args.no_plan_cache else PlanCache())
+    session = ConsoleSession(
+        env=env, field=field, plan_cache=None if args.no_plan_cache else PlanCache(), access=Access(token)
+    )
     session.options.optimizer = args.optimizer
     session.ensemble_draws = args.ensemble
 
@@ -199,6 +222,7 @@ def _serve(args: argparse.Namespace, receiver: Any = None) -> int:
             "replay": args.replay,
             "propagation": field.name,
             "ais": receiver.url if receiver is not None else None,
+            "access": "operator token" if token is not None else "open",
         }
         if app.port != args.port:
             print(f"warning: port {args.port} is busy; the console uses port {app.port}", file=sys.stderr)
@@ -206,7 +230,10 @@ def _serve(args: argparse.Namespace, receiver: Any = None) -> int:
             print_json(info)
         else:
             ais = f", AIS on {receiver.url}" if receiver is not None else ""
-            mode = f"{session.mode} mode, propagation {field.name}{ais}"
+            access = (
+                "viewers until signed in with the token" if token is not None else "every tab an operator"
+            )
+            mode = f"{session.mode} mode, propagation {field.name}{ais}, {access}"
             print(f"MUTE console on {app.url} ({mode}); Ctrl-C stops")
         sys.stdout.flush()
         while True:

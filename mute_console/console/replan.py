@@ -39,6 +39,18 @@ WhaleMotion = Literal["static", "linear", "ou"]
 ReplanCancelled = PlanCancelled
 """The operator cancelled a running replan (not an error: the previous plan stays)."""
 
+PLANNING = threading.Lock()
+"""Held by the one replan that plans at a time, in the whole process.
+
+Plans share the environment's prepared shapely/GEOS geometries (land, lanes,
+corridor), and GEOS prepared geometries are not thread-safe (libgeos/geos#825):
+two plans at once can crash the process with a segmentation fault. A
+cancelled replan still finishing its stage keeps the lock; the next one
+waits for it (and can itself be cancelled while waiting), however many were
+cancelled in between. The console's ETA trade-off
+(:class:`~mute_console.console.tradeoff_job.TradeoffJob`) plans under it too.
+"""
+
 
 @dataclass(frozen=True)
 class WhatIf:
@@ -238,8 +250,11 @@ class Replanner:
 
         if previous is not None and previous.is_alive():
             progress(0.0, "waiting for the cancelled replan to stop")
-            while previous.is_alive() and not cancel.is_set():
-                previous.join(0.1)
+        elif PLANNING.locked():
+            progress(0.0, "waiting for another plan to finish (the ETA trade-off)")
+        while not PLANNING.acquire(timeout=0.1):
+            if cancel.is_set():
+                return  # cancelled while waiting: cancel() already reported it
         from_cache = False
         try:
             if cancel.is_set():
@@ -267,6 +282,8 @@ class Replanner:
             log.exception("replan failed")
             fail(f"{type(exc).__name__}: {exc}")
             return
+        finally:
+            PLANNING.release()
         with self._lock:
             if cancel.is_set():
                 return  # cancelled while the last stage ran: drop the result

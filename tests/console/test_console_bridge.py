@@ -104,7 +104,8 @@ def test_speed_orders_in_the_what_if_panel_reach_the_plan(
     state = app.session.state
     try:
         page.get_by_text("Limit speed orders", exact=True).first.click()
-        _wait(lambda: app.panels["what_if"].orders_on.value, 30, "the box ticked")
+        orders_on = app.panels["what_if"].orders_on  # per tab: the page's own copy is ticked
+        _wait(lambda: any(h.value for _cid, h in orders_on.items()), 30, "the box ticked")
         _input(page, "Rate (kn per 10 min)").fill("1")
         _input(page, "Min between orders (min)").fill("30")
         _input(page, "Max orders").fill("two")

@@ -361,38 +361,18 @@ def test_two_tabs_the_trade_off_and_speed_orders_are_operator_only(
 def test_serve_with_a_token_file_says_so_warns_on_a_readable_file_and_stops_on_sigint(
     tmp_path: Path, recording: Path
 ) -> None:
-    import json
-    import os
     import signal
-    import subprocess
+
+    from serve_process import serve_process
 
     path = token_file(tmp_path, TOKEN + "\n", mode=0o644)
     port = _free_port()
-    argv = ["serve", "--replay", str(recording), "--port", str(port), "--token-file", str(path), "--json",
-            "--tl", "analytic"]  # fmt: skip
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "mute_console.cli.main", *argv],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # even from a background job
-    )  # fmt: skip
-    try:
-        lines: list[str] = []
-        deadline = time.monotonic() + 180.0
-        while time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            lines.append(line)
-            if line.rstrip() == "}":
-                break
-        info = json.loads("".join(lines))
+    argv = ["--replay", str(recording), "--port", str(port), "--token-file", str(path)]
+    argv += ["--json", "--tl", "analytic"]
+    with serve_process(argv) as (proc, info):
         assert info["access"] == "operator token" and info["port"] == port
         proc.send_signal(signal.SIGINT)
         assert proc.wait(60) == 0
+        assert proc.stderr is not None
         err = proc.stderr.read()
         assert "can be read by other users" in err and TOKEN not in err and "Traceback" not in err
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(10)

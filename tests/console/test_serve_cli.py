@@ -2,22 +2,16 @@
 
 from __future__ import annotations
 
-import json
-import os
 import signal
 import socket
-import subprocess
-import sys
-import time
 import urllib.request
 from pathlib import Path
 
 import pytest
+from serve_process import serve_process
 
 from mute_console.cli.main import main
 from mute_console.cli.serve_cmd import check_host
-
-MUTE = [sys.executable, "-m", "mute_console.cli.main"]
 
 
 def free_port() -> int:
@@ -56,32 +50,14 @@ def test_only_loopback_binds_quietly() -> None:
 
 def test_serve_starts_warns_on_a_public_bind_and_stops(recording: Path) -> None:
     port = free_port()
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen(
-        [*MUTE, "serve", "--replay", str(recording), "--host", "0.0.0.0", "--port", str(port), "--json",
-         "--tl", "analytic"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # even from a background job
-    )  # fmt: skip
-    try:
-        lines: list[str] = []
-        deadline = time.monotonic() + 180.0
-        while time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            lines.append(line)
-            if line.rstrip() == "}":
-                break
-        info = json.loads("".join(lines))
+    argv = ["--replay", str(recording), "--host", "0.0.0.0", "--port", str(port)]
+    argv += ["--json", "--tl", "analytic"]
+    with serve_process(argv) as (proc, info):
         assert info["mode"] == "replay" and info["port"] == port and info["replay"] == str(recording)
         page = urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=30).read()
         assert b"<html" in page.lower()
         proc.send_signal(signal.SIGINT)
         assert proc.wait(60) == 0
+        assert proc.stderr is not None
         err = proc.stderr.read()
         assert "warning: binding to 0.0.0.0" in err and "Traceback" not in err
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(10)

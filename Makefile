@@ -1,6 +1,6 @@
 # MUTE console: two commands do all set-up.
 #   make run   - create the venv if needed, install, start the console on the default scenario
-#   make test  - create the venv if needed, install, run the test suite
+#   make test  - create the venv if needed, install, lint (ruff, mypy), run the test suite
 #   make fuzz  - the long robustness profile (hypothesis, random; MUTE_FUZZ_EXAMPLES per property, 400)
 SHELL := /bin/sh
 VENV := .venv
@@ -25,6 +25,7 @@ run: $(STAMP)
 test: $(STAMP)
 	@tools/ensure-chromium.sh
 	$(PY) -m ruff check .
+	$(PY) -m mypy
 	$(PY) -m pytest -q
 
 fuzz: $(STAMP)
@@ -34,6 +35,7 @@ fuzz: $(STAMP)
 lint: $(STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
+	$(PY) -m mypy
 
 bench: $(STAMP)
 	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -189,7 +189,7 @@ class SpeedOrders(_Model):
     @classmethod
     def _rate(cls, value: object) -> float | str | None:
         if value is None or value == "auto":
-            return value  # type: ignore[return-value]
+            return value
         if isinstance(value, bool) or not isinstance(value, float | int):
             raise ValueError(f"must be a number of kn per minute, 'auto' or null, got {str(value)[:40]!r}")
         if not (math.isfinite(value) and 0 < value <= 10):
@@ -338,7 +338,7 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[object, object]:
         seen: set[object] = set()
         for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)  # type: ignore[no-untyped-call]
+            key = self.construct_object(key_node, deep=deep)
             try:
                 duplicate = key in seen
             except TypeError:  # an unhashable key; the base class reports it

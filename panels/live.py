@@ -93,7 +93,8 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> LivePanel:
     files = {p.name: p for p in sorted(Path(app.recordings_dir).glob("*.mcap"))}
     with server.gui.add_folder("Live / replay", expand_by_default=False):
         mode = server.gui.add_markdown(mode_markdown(app))
-        recording = open_button = None
+        recording: viser.GuiDropdownHandle[str] | None = None
+        open_button: viser.GuiButtonHandle | None = None
         if files:
             recording = server.gui.add_dropdown("Recording", list(files))
             open_button = server.gui.add_button("Open recording")
@@ -117,7 +118,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> LivePanel:
     if open_button is not None and recording is not None:
 
         @open_button.on_click
-        def _(event: viser.GuiEvent) -> None:
+        def _open_recording(event: viser.GuiEvent) -> None:
             try:
                 session.open_recording(files[recording.value], client=_client(event))
             except MuteError as exc:

@@ -289,7 +289,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
         options = [f"{p.eta_h:g}" for p in ok]
         t_eta.options = options
         knee = j.result.knee
-        t_eta.value = f"{knee.eta_h:g}" if knee is not None else options[0]
+        t_eta.value = f"{knee.eta_h:g}" if knee is not None else options[0]  # type: ignore[misc]
         t_eta.disabled = t_plan.disabled = False
         if panel.tradeoff["chart"] is not None:
             panel.tradeoff["chart"].remove()
@@ -367,7 +367,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
                 panel.charts[chart] = server.gui.add_uplot(
                     data, configs, title=title, scales=scales, bands=bands or None,  # type: ignore[arg-type]
                     axes=({"label": "t (h)"}, {"label": unit}), aspect=1.6, order=1.0 + k,
-                    cursor={"sync": {"key": CURSOR_SYNC_KEY}},  # type: ignore[typeddict-item]
+                    cursor={"sync": {"key": CURSOR_SYNC_KEY}},
                     legend={"show": chart == "speed"},
                 )  # fmt: skip
 

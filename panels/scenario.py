@@ -65,10 +65,10 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ScenarioPanel:
         kde = sc.whales.source == "kde"
         whales.disabled = seed.disabled = not kde
         if kde:
-            whales.value = int(sc.whales.count)
-            seed.value = int(sc.whales.seed)
+            whales.value = int(sc.whales.count)  # type: ignore[misc]
+            seed.value = int(sc.whales.seed)  # type: ignore[misc]
         if sc.path is not None and Path(sc.path).stem in files:
-            choice.value = Path(sc.path).stem
+            choice.value = Path(sc.path).stem  # type: ignore[misc]
 
     @reload.on_click
     def _(event: viser.GuiEvent) -> None:

@@ -110,7 +110,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> TimelinePanel:
         play.icon = viser.Icon.PLAYER_PAUSE if tl.playing else viser.Icon.PLAYER_PLAY
 
     def show_clock(_topic: str, t_s: float) -> None:
-        slider.value = float(min(max(round(t_s / 3600.0, 2), slider.min), slider.max))
+        slider.value = float(min(max(round(t_s / 3600.0, 2), slider.min), slider.max))  # type: ignore[misc]
 
     def show_voyage(_s: Any) -> None:
         end = max(session.t_end_s / 3600.0, 0.01)

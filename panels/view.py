@@ -80,7 +80,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ViewPanel:
     @refit.on_click
     def _(_event: viser.GuiEvent) -> None:
         if scale.value != "fitted to this map, locked":
-            scale.value = "fitted to this map, locked"  # its update handler fits
+            scale.value = "fitted to this map, locked"  # type: ignore[misc]  # its update handler fits
         else:
             noise.set_scale("locked")
 

@@ -29,6 +29,8 @@ from mute_console.console.what_if_input import fmt, read_speed_orders, read_what
 from mute_console.sim.state import Constraints, ReplanStatus
 
 if TYPE_CHECKING:
+    from viser._gui_handles import GuiProgressBarHandle
+
     from scene.app import ConsoleApp
 
 SETTLE_S = 0.6
@@ -65,7 +67,7 @@ class WhatIfPanel:
     applied: viser.GuiMarkdownHandle
     replan: viser.GuiButtonHandle
     cancel: viser.GuiButtonHandle
-    progress: viser.GuiProgressBarHandle
+    progress: GuiProgressBarHandle
     status: viser.GuiMarkdownHandle
     orders_on: viser.GuiCheckboxHandle | None = None
     orders: dict[str, viser.GuiTextHandle] | None = None
@@ -176,7 +178,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
             for name, handle in fields.items():
                 value = float(getattr(new, name))
                 if read.values.get(name) != value:
-                    handle.value = fmt(value)
+                    handle.value = fmt(value)  # type: ignore[misc]
         show_applied()
 
     def apply_fields() -> str:
@@ -206,9 +208,10 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
         with lock:  # typing sends every keystroke: apply once the value has settled
             if timer[0] is not None:
                 timer[0].cancel()
-            timer[0] = threading.Timer(SETTLE_S, apply_fields)
-            timer[0].daemon = True
-            timer[0].start()
+            pending = threading.Timer(SETTLE_S, apply_fields)
+            pending.daemon = True
+            timer[0] = pending
+            pending.start()
 
     for handle in texts.values():
         handle.on_update(on_field)
@@ -240,8 +243,8 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
                 f"planner {planner.value}, whale model {whale_model.value}",
             )  # fmt: skip
 
-    for handle in (planner, whale_model):
-        handle.on_update(on_option)
+    for option in (planner, whale_model):
+        option.on_update(on_option)
 
     @replan.on_click
     def _(event: viser.GuiEvent) -> None:
@@ -262,7 +265,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
 
     def show_status(_topic: str, st: ReplanStatus) -> None:
         running = st.state == "running"
-        progress.value = (
+        progress.value = (  # type: ignore[misc]
             float(min(max(st.progress, 0.0), 1.0) * 100.0)
             if running
             else (100.0 if st.state == "done" else 0.0)
@@ -273,16 +276,16 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
 
     def show_scenario(_topic: str, sc: Any) -> None:
         if sc is not None:
-            budget.value = fmt(float(sc.optimizer.time_budget_s))
+            budget.value = fmt(float(sc.optimizer.time_budget_s))  # type: ignore[misc]
             limits = sc.speed_constraints()
-            orders_on.value = limits is not None
+            orders_on.value = limits is not None  # type: ignore[misc]
             if limits is not None:
                 rate = limits.max_change_kn_per_min
-                orders["max_change_kn_per_10min"].value = "" if rate is None else fmt(rate * 10)
-                orders["min_interval_min"].value = (
+                orders["max_change_kn_per_10min"].value = "" if rate is None else fmt(rate * 10)  # type: ignore[misc]
+                orders["min_interval_min"].value = (  # type: ignore[misc]
                     fmt(limits.min_interval_min) if limits.min_interval_min else ""
                 )
-                orders["max_orders"].value = "" if limits.max_orders is None else str(limits.max_orders)
+                orders["max_orders"].value = "" if limits.max_orders is None else str(limits.max_orders)  # type: ignore[misc]
             session.options.speed_orders = None  # the scenario's own until Replan reads the fields
             sync_options()
 

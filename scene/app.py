@@ -15,7 +15,7 @@ import logging
 import sys
 import threading
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import viser
 
@@ -39,7 +39,11 @@ PANELS: tuple[str, ...] = (
 )
 """Panel modules, installed in this order (top to bottom of the control panel)."""
 
-NOTICE_COLOURS: dict[str, str] = {"info": "blue", "warning": "yellow", "error": "red"}
+NOTICE_COLOURS: dict[str, Literal["blue", "yellow", "red"]] = {
+    "info": "blue",
+    "warning": "yellow",
+    "error": "red",
+}
 NOTICE_SECONDS: dict[str, float] = {"info": 6.0, "warning": 10.0, "error": 15.0}
 
 

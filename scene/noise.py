@@ -248,6 +248,8 @@ class NoiseLayer:
                 if self._closed:
                     return
                 ship, self._pending = self._pending, None
+            if ship is None:  # woken without a pending state
+                continue
             try:
                 self.draw_now(ship)
             except Exception:

@@ -66,8 +66,8 @@ class WhalesLayer:
         if whales is None or whales.n == 0:
             if self.markers is not None:
                 self.markers.visible = False
-            for h in self.labels.values():
-                h.visible = False
+            for label in self.labels.values():
+                label.visible = False
             self.trails.visible = False
             return
         pos = whale_positions(whales, self.frame, self.exaggeration)

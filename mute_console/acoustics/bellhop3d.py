@@ -30,7 +30,7 @@ import time
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,6 +39,9 @@ from mute_console.acoustics.absorption import band_absorption_loss_db
 from mute_console.acoustics.bands import BandSet
 from mute_console.acoustics.propagation import PropagationError, lloyd_mirror_gain_db
 from mute_console.data.seabed import DEFAULT_SEABED, Seabed
+
+if TYPE_CHECKING:
+    from mute_console.data.bathymetry import BathymetryGrid
 
 Dimension = Literal["3d", "nx2d"]
 BandMode = Literal["semicoherent", "incoherent"]
@@ -90,7 +93,7 @@ class Bathymetry3D:
 
 
 def bathymetry_patch(
-    grid: object,
+    grid: BathymetryGrid,
     source_xy_m: tuple[float, float],
     half_width_m: float,
     step_m: float = 200.0,
@@ -105,8 +108,8 @@ def bathymetry_patch(
     n = int(np.ceil(half_width_m / step_m))
     offsets = np.arange(-n, n + 1) * step_m
     xx, yy = np.meshgrid(source_xy_m[0] + offsets, source_xy_m[1] + offsets)
-    depth = np.asarray(grid.depth_xy(xx, yy), dtype=float)  # type: ignore[attr-defined]
-    water = np.asarray(grid.is_water_xy(xx, yy), dtype=bool) & np.isfinite(depth) & (depth > land_depth_m)  # type: ignore[attr-defined]
+    depth = np.asarray(grid.depth_xy(xx, yy), dtype=float)
+    water = np.asarray(grid.is_water_xy(xx, yy), dtype=bool) & np.isfinite(depth) & (depth > land_depth_m)
     depth = np.where(water, depth, land_depth_m)
     return Bathymetry3D(offsets.astype(float), offsets.astype(float), depth, water)
 

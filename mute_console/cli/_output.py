@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 
-def add_json_flag(parser: argparse.ArgumentParser) -> None:
+def add_json_flag(parser: argparse._ActionsContainer) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
 
 

@@ -15,7 +15,7 @@ from mute_console.cli._args import int_in, positive
 from mute_console.cli._output import add_json_flag, existing_file, print_json
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("ais-send", help="replay an NMEA AIS file to a UDP port in real time x --speed")
     parser.add_argument("--file", required=True, type=existing_file, help="NMEA file (!AIVDM/!AIVDO lines)")
     parser.add_argument("--port", required=True, type=int_in(1, 65535), help="UDP port to send to")

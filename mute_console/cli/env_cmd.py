@@ -16,7 +16,7 @@ from mute_console.paths import PROJECT_ROOT
 DEFAULT_MAP = PROJECT_ROOT / "docs" / "figures" / "map.png"
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("env", help="the real Salish Sea environment (bathymetry, lanes, SSP, sightings)")
     actions = parser.add_subparsers(dest="action", metavar="ACTION", parser_class=type(parser))
     actions.required = True

@@ -48,7 +48,7 @@ def _integer(lo: int, hi: int, what: str) -> Callable[[str], int]:
     return parse
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from mute_console.acoustics.source_levels import DEFAULT_MODEL, MODELS
     from mute_console.hindcast import DEFAULT_MAX_GAP_S, DEFAULT_PASSAGE_RADIUS_M, DEFAULT_STEP_S
 

@@ -14,7 +14,7 @@ from mute_console.outputs import atomic_path, check_output_dir
 from mute_console.planning.schedule import schedule_for_plan
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser(
         "plan",
         help="plan the quietest voyage of a scenario (BIT* route + GA/DP speeds) and compare with baseline",

@@ -18,7 +18,7 @@ from mute_console.cli._args import float_in
 from mute_console.cli._output import add_json_flag, existing_file, print_json, tl_field_from_args
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from mute_console.acoustics.tl_field import FIELD_CHOICES
 
     parser = sub.add_parser(

@@ -18,7 +18,7 @@ PAPER_J_S_DB: dict[str, tuple[float | None, float | None, float]] = {
 """MUTE-DSS results (AIS -> optimal J_s and delta, dB re 1 uPa^2 h)."""
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("report", help="plan the paper's cases and print the results table")
     parser.add_argument("--cases", nargs="+", default=list(PAPER_CASES), help="scenario names in scenarios/")
     parser.add_argument(
@@ -64,11 +64,11 @@ def _report(args: argparse.Namespace) -> int:
     print(head)
     print("-" * len(head))
     for r in rows:
-        paper = f"{r['paper']['delta_j_s_db']:+.2f}" if r["paper"] else "-"
+        paper_delta = f"{r['paper']['delta_j_s_db']:+.2f}" if r["paper"] else "-"
         print(
             f"{r['case']:<18}{r['optimal']['eta_h']:>7.2f}{r['optimal']['tdt_nm']:>9.2f}"
             f"{r['baseline']['j_s_db']:>10.2f}{r['optimal']['j_s_db']:>9.2f}"
-            f"{r['delta_j_s_db']:>+8.2f}   {paper}"
+            f"{r['delta_j_s_db']:>+8.2f}   {paper_delta}"
         )
     print(f"J_s in dB re 1 uPa^2 h; propagation: {rows[0]['propagation'] if rows else '-'}")
     return 0

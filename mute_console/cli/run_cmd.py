@@ -24,7 +24,7 @@ MAX_EXPOSURE_SAMPLES = 2_000_000
 """Most (whale, time) exposure samples one run computes: whales x legs x ``--substeps``."""
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("run", help="run the headless voyage assessment of a scenario and write figures")
     parser.add_argument("--scenario", default=str(SCENARIOS_DIR / "C1M2.yaml"), help="scenario YAML file")
     parser.add_argument(

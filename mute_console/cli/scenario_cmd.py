@@ -8,7 +8,7 @@ from mute_console.cli._output import add_json_flag, print_json
 from mute_console.scenario import ScenarioError, list_scenarios, load_scenario
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("scenario", help="list and validate scenario files")
     actions = parser.add_subparsers(dest="action", metavar="ACTION", parser_class=type(parser))
     actions.required = True

@@ -30,7 +30,7 @@ from mute_console.cli._output import (
 LOCAL_HOSTS: tuple[str, ...] = ("127.0.0.1", "localhost", "::1")
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("serve", help="start the operator console (viser 3D browser app)")
     parser.add_argument("--scenario", default=None, help="scenario YAML file (default: scenarios/C1M2.yaml)")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")

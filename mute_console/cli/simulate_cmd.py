@@ -37,7 +37,7 @@ MAX_STEPS = 100_000
 """Most simulation steps one run may take (``--step-s`` against the scenario's ETA)."""
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser(
         "simulate",
         help="run a voyage in the headless digital twin (optionally recorded, optionally over ROS 2)",

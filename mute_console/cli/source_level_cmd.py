@@ -63,7 +63,7 @@ SPEED_KN = positive(40, "kn")
 """Speeds through water (kn): > 0 and <= 40 (the scenario schema's range)."""
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser(
         "source-level",
         help="ship source spectrum (JOMOPANS-ECHO and comparison models)",
@@ -204,7 +204,7 @@ def _run(args: argparse.Namespace) -> int:
         raise _flagged("--model", exc) from None
     spectra = {name: get_model(name).spectrum(ship, bands) for name in names}
     figure = None
-    if args.out:
+    if out is not None:
         with atomic_path(out) as tmp:
             _draw(spectra, ship, tmp)
         figure = str(out)

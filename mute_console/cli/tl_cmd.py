@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from mute_console.acoustics.tl_field import TransmissionLossField
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser("tl", help="precomputed Bellhop transmission-loss table along the shipping lanes")
     actions = parser.add_subparsers(dest="action", metavar="ACTION", parser_class=type(parser))
     actions.required = True
@@ -41,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 # ------------------------------------------------------------------ precompute
-def _add_precompute(actions: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def _add_precompute(actions: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from mute_console.acoustics.tl_table.settings import DEFAULT_TL_SETTINGS as D
     from mute_console.paths import ASSETS_DIR
 
@@ -204,7 +204,7 @@ def _ship(args: argparse.Namespace) -> Ship:
     )
 
 
-def _add_query(actions: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def _add_query(actions: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from mute_console.paths import ASSETS_DIR
 
     default_table = ASSETS_DIR / "tl_table.nc"
@@ -287,7 +287,7 @@ def _query(args: argparse.Namespace) -> int:
     sl = source_levels_of(ship, bands, args.source_model).band_levels_db(ship.speed_kn)
     rl = sl - tl
     broadband = float(power_sum_db(rl, axis=-1))
-    result = {
+    result: dict[str, Any] = {
         "surrogate": surrogate.name,
         "table": str(args.table),
         "source": {"lat": s_lat, "lon": s_lon, "x_m": sx, "y_m": sy},
@@ -325,7 +325,7 @@ def _query(args: argparse.Namespace) -> int:
 
 
 # -------------------------------------------------------------------- validate
-def _add_validate(actions: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def _add_validate(actions: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from mute_console.paths import ASSETS_DIR
 
     default_table = ASSETS_DIR / "tl_table.nc"
@@ -485,7 +485,7 @@ def _band_arg(text: str) -> float | None:
     return value
 
 
-def _add_map(actions: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def _add_map(actions: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from mute_console.paths import ASSETS_DIR
 
     default_table = ASSETS_DIR / "tl_table.nc"

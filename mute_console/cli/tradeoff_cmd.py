@@ -11,7 +11,7 @@ DEFAULT_HALF_RANGE_H = 2.0
 """Without --eta-range: the scenario's ETA +- this (h)."""
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = sub.add_parser(
         "tradeoff",
         help="the ETA trade-off: optimal J_s (exact DP) and fuel/CO2 estimate per ETA, beside the baseline's",

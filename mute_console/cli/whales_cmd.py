@@ -23,7 +23,7 @@ MAX_SAMPLES = 5_000_000
 """Most (whale, time) samples one command makes: --n x (--hours / --step-s)."""
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from mute_console.whales.motion import MOTION_NAMES
 
     parser = sub.add_parser("whales", help="the SRKW whale model: KDE placement, depth and motion")

@@ -272,7 +272,7 @@ class ConsoleSession:
         words = {k: FIELD_WORDS.get(k, (k, "", "")) for k in changes}
         detail = ", ".join(f"{words[k][0]} {v:g} {words[k][1]}".strip() for k, v in changes.items())
         try:
-            self.state.set_constraints(**changes)
+            self.state.set_constraints(None, **changes)
         except MuteError as exc:
             self.state.notify("error", str(exc))
             self.audit.record(client, "what-if", "refused", f"{detail}: {exc}")

@@ -91,10 +91,10 @@ def read_what_if(texts: dict[str, str]) -> WhatIfInput:
             out.problems[name] = problem
         elif value is not None:
             out.values[name] = value
-    lo, hi = out.values.get("speed_min_kn"), out.values.get("speed_max_kn")
-    if lo is not None and hi is not None and hi <= lo:
+    lo_kn, hi_kn = out.values.get("speed_min_kn"), out.values.get("speed_max_kn")
+    if lo_kn is not None and hi_kn is not None and hi_kn <= lo_kn:
         out.problems["speed_max_kn"] = (
-            f"maximum speed must be more than the minimum, {fmt(lo)} kn; you typed {fmt(hi)} kn"
+            f"maximum speed must be more than the minimum, {fmt(lo_kn)} kn; you typed {fmt(hi_kn)} kn"
         )
         del out.values["speed_max_kn"]
     return out

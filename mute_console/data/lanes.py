@@ -243,6 +243,8 @@ class ShippingLanes:
         allowed = shapely.difference(self.corridor, banned)
         if isinstance(allowed, MultiPolygon):
             allowed = max(allowed.geoms, key=lambda g: g.intersection(self.centreline.line).length)
+        if not isinstance(allowed, Polygon):
+            raise MuteError(f"the outbound corridor is a {allowed.geom_type}, not a polygon")
         return allowed
 
     @property
@@ -335,12 +337,15 @@ def cfr_points_to_utm(raw: Sequence[Sequence[float]]) -> Pts:
 
 
 # ------------------------------------------------------------ geometry help
+def _area(geom: BaseGeometry) -> float:
+    return float(geom.area)
+
+
 def _polygon(pts: Pts) -> Polygon:
     poly = Polygon(pts)
     if not poly.is_valid:
-        poly = shapely.make_valid(poly)
-        if not isinstance(poly, Polygon):
-            poly = max(getattr(poly, "geoms", [poly]), key=lambda g: g.area)
+        valid = shapely.make_valid(poly)
+        poly = valid if isinstance(valid, Polygon) else max(getattr(valid, "geoms", [valid]), key=_area)
     return shapely.geometry.polygon.orient(poly)
 
 
@@ -497,6 +502,8 @@ def _build_known(doc: dict[str, Any]) -> _Known:
         ]
     )
     junction = shapely.convex_hull(shapely.multipoints(junction_pts))
+    if not isinstance(junction, Polygon):
+        raise MuteError("the JdF lane ends do not span an area")
     add(
         "JdF junction area (hull of lane ends)",
         "167.1312*",
@@ -772,7 +779,7 @@ def build_lanes(
         main = max(corridor.geoms, key=lambda g: g.intersection(centreline.line).length)
         log.warning("lane corridor had %d parts; keeping the one along the centreline", len(corridor.geoms))
         corridor = main
-    if not corridor.buffer(1.0).covers(centreline.line):
+    if not isinstance(corridor, Polygon) or not corridor.buffer(1.0).covers(centreline.line):
         raise MuteError("lane corridor does not contain the outbound centreline")
     widths = dict(known.widths)
     widths.update({f"scheme_{k}": v for k, v in sw.items()})

@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -14,6 +14,10 @@ from mute_console.data.environment import PAPER_WHALE_M1, Environment
 from mute_console.data.geo import METRES_PER_NM
 from mute_console.errors import MuteError
 from mute_console.outputs import save_figure
+
+if TYPE_CHECKING:
+    from shapely.geometry import Polygon
+    from shapely.geometry.base import BaseGeometry
 
 log = logging.getLogger(__name__)
 
@@ -73,7 +77,8 @@ def frame_lonlat(
     ax.set_ylabel("latitude (deg N)")
 
 
-def _polys(geom: object) -> list[object]:
+def _polys(geom: BaseGeometry) -> list[Polygon]:
+    """The polygons of a Polygon or MultiPolygon."""
     return list(getattr(geom, "geoms", [geom]))
 
 
@@ -166,7 +171,7 @@ def render_map(env: Environment, out: Path, points: list[MapPoint] | None = None
         )
     sg = env.sightings
     ax.scatter(sg.lon, sg.lat, s=6, c="#ff7f0e", edgecolors="none", alpha=0.8, zorder=6)
-    style = {
+    style: dict[str, dict[str, Any]] = {
         "departure": {"marker": "^", "color": "#2ecc71", "s": 110},
         "destination": {"marker": "s", "color": "#e74c3c", "s": 90},
         "whale": {"marker": "*", "color": "#f1c40f", "s": 220},

@@ -172,11 +172,11 @@ def _read_csv(path: Path) -> dict[str, tuple[NDArray[np.float64], NDArray[np.flo
         with path.open(newline="") as fh:
             for r in csv.DictReader(fh):
                 try:
-                    z, c = float(r["depth_m"]), float(r["sound_speed_m_s"])
+                    depth, speed = float(r["depth_m"]), float(r["sound_speed_m_s"])
                 except (KeyError, TypeError, ValueError):
                     continue
-                if np.isfinite(z) and np.isfinite(c) and z >= 0 and 1300.0 < c < 1700.0:
-                    rows.setdefault(r["cast"], []).append((z, c))
+                if np.isfinite(depth) and np.isfinite(speed) and depth >= 0 and 1300.0 < speed < 1700.0:
+                    rows.setdefault(r["cast"], []).append((depth, speed))
     except OSError as exc:
         raise MuteError(f"cannot read sound-speed file {path}: {exc}") from exc
     out = {}

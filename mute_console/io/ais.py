@@ -321,7 +321,7 @@ def read_ais_nmea(
     """
     from pyais.decode import decode_nmea_line
     from pyais.exceptions import AISBaseException, UnknownMessageException
-    from pyais.messages import AISSentence
+    from pyais.messages import AISSentence, MessageType1, MessageType18, MessageType19
 
     path = Path(path)
     text = _read_text(path) if text is None else text
@@ -348,7 +348,8 @@ def read_ais_nmea(
             names[mmsi] = str(shipname).strip(" @")
         if statics is not None and kind in (5, 19, 24):
             _add_static(statics, mmsi, msg)
-        if kind not in POSITION_TYPES:
+        # types 2 and 3 are subclasses of MessageType1
+        if kind not in POSITION_TYPES or not isinstance(msg, MessageType1 | MessageType18 | MessageType19):
             return
         try:  # a truncated payload decodes its missing fields as None
             lat, lon, speed, course = (float(v) for v in (msg.lat, msg.lon, msg.speed, msg.course))

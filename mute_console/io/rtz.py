@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import Any
 
 from mute_console.outputs import atomic_path
 from mute_console.planning.schedule import Schedule
@@ -41,7 +42,7 @@ def rtz_document(
     vessel_name: str | None = None,
     speed_range_kn: tuple[float, float] | None = None,
     method: str = "",
-) -> ET.ElementTree:
+) -> ET.ElementTree[ET.Element]:
     """The RTZ 1.1 document of ``schedule`` (see the module doc)."""
     ET.register_namespace("", RTZ_NAMESPACE)
     q = f"{{{RTZ_NAMESPACE}}}"
@@ -92,7 +93,7 @@ def rtz_document(
             if r.speed_kn is not None:
                 attrs["speed"] = _num(r.speed_kn, 3)
         ET.SubElement(calculated, f"{q}scheduleElement", attrs)
-    tree = ET.ElementTree(route)
+    tree: ET.ElementTree[ET.Element] = ET.ElementTree(route)
     ET.indent(tree, space="  ")
     return tree
 
@@ -101,13 +102,13 @@ def _utc(iso: str) -> str:
     return iso if iso.endswith("Z") else iso.replace("+00:00", "Z")
 
 
-def rtz_bytes(schedule: Schedule, **kw: object) -> bytes:
-    """The RTZ document as UTF-8 bytes with an XML declaration."""
-    tree = rtz_document(schedule, **kw)  # type: ignore[arg-type]
+def rtz_bytes(schedule: Schedule, **kw: Any) -> bytes:
+    """The RTZ document as UTF-8 bytes with an XML declaration (``kw`` as :func:`rtz_document`)."""
+    tree = rtz_document(schedule, **kw)
     return ET.tostring(tree.getroot(), encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
-def write_rtz(schedule: Schedule, path: str | Path, **kw: object) -> Path:
+def write_rtz(schedule: Schedule, path: str | Path, **kw: Any) -> Path:
     """Write ``schedule`` as RTZ 1.1 to ``path`` atomically."""
     with atomic_path(path) as tmp:
         tmp.write_bytes(rtz_bytes(schedule, **kw))

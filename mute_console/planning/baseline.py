@@ -127,7 +127,7 @@ def synthesise_baseline(
     speeds, along = _simulate(hi, shape, n_legs, dt_s, speed_min_kn, speed_max_kn)
     points = shapely.line_interpolate_point(line, along * NM_M)
     xy = shapely.get_coordinates(points)
-    times = np.arange(n_legs + 1) * dt_s
+    times = np.arange(n_legs + 1, dtype=np.float64) * dt_s
     return Voyage(
         times_s=times,
         xy_m=xy,

@@ -375,6 +375,6 @@ def zone_intervals_nm(
             if part.is_empty or part.geom_type != "LineString" or part.length <= 0:
                 continue
             coords = np.asarray(part.coords)
-            ends = shapely.line_locate_point(line, shapely.points(coords[[0, -1]])) / NM_M
+            ends = np.asarray(shapely.line_locate_point(line, shapely.points(coords[[0, -1]]))) / NM_M
             out.append((zone.name, float(min(ends)), float(max(ends))))
     return sorted(out, key=lambda z: z[1])

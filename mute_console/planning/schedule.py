@@ -224,14 +224,14 @@ def build_schedule(
     changes = s_leg[1:-1][np.abs(np.diff(v)) > speed_tol_kn]
     points: list[tuple[float, str]] = [(0.0, "departure")]
     merged = sorted([(float(s), "turn") for s in turns] + [(float(s), "speed") for s in changes])
-    for s, kind in merged:
-        if s <= MERGE_M or s >= length - MERGE_M:
+    for s_m, kind in merged:
+        if s_m <= MERGE_M or s_m >= length - MERGE_M:
             continue
-        if abs(s - points[-1][0]) <= MERGE_M and points[-1][1] != "departure":
+        if abs(s_m - points[-1][0]) <= MERGE_M and points[-1][1] != "departure":
             if kind not in points[-1][1]:
                 points[-1] = (points[-1][0], "turn+speed")
             continue
-        points.append((s, kind))
+        points.append((s_m, kind))
     points.append((length, "arrival"))
     s = np.array([p[0] for p in points])
     t = np.interp(s, s_leg, voyage.times_s - voyage.times_s[0])  # constant speed per leg: time is linear

@@ -322,7 +322,7 @@ def compute_tl_map(
             )
 
     # ------------------------------------------------------------ receivers and the field
-    offsets = np.arange(-n_half, n_half + 1) * float(resolution_m)
+    offsets = np.arange(-n_half, n_half + 1, dtype=np.float64) * float(resolution_m)
     x_m, y_m = sx + offsets, sy + offsets
     X, Y = np.meshgrid(x_m, y_m)
     g = env.grid

@@ -36,7 +36,7 @@ def plot_tradeoff(t: Tradeoff, out: str | Path) -> Path:
             arrowprops={"arrowstyle": "-", "color": "#f59f00"},
         )  # fmt: skip
     if bad:
-        y0 = min((p.j_s_db for p in ok), default=0.0)
+        y0 = min((p.j_s_db for p in ok if p.j_s_db is not None), default=0.0)
         ax_j.plot([p.eta_h for p in bad], [y0] * len(bad), "x", color="#868e96", label="infeasible ETA")
     ax_j.set_ylabel("J_s (dB re 1 µPa² h)")
     ax_f.set_ylabel("fuel, estimate (t)")

@@ -70,7 +70,7 @@ def plot_voyages(
     norm = plt.Normalize(vmin, vmax if vmax > vmin else vmin + 1)
     for k, v in enumerate(voyages):
         seg = np.stack([v.xy_m[:-1], v.xy_m[1:]], axis=1) / 1000
-        lc = LineCollection(seg, cmap="viridis", norm=norm, linewidths=3 - k, linestyles=_STYLES[k % 4])
+        lc = LineCollection(list(seg), cmap="viridis", norm=norm, linewidths=3 - k, linestyles=_STYLES[k % 4])
         lc.set_array(v.speeds_kn)
         ax_map.add_collection(lc)
         ax_speed.step(v.times_s[:-1] / 3600, v.speeds_kn, where="post", ls=_STYLES[k % 4], label=v.label)
@@ -114,7 +114,7 @@ def plot_voyages(
     idx = np.arange(n_whale)
     for k, (v, e) in enumerate(zip(voyages, exposures, strict=True)):
         ax_sel.bar(idx + k * width, e.sel_db, width, label=f"{v.label}: J_s {e.j_s_db:.2f} dB")
-    ax_sel.set_xticks(idx + width * (len(exposures) - 1) / 2, [whale_id(w) for w in idx])
+    ax_sel.set_xticks(idx + width * (len(exposures) - 1) / 2, [whale_id(int(w)) for w in idx])
     ax_sel.set_ylabel("SEL (dB re 1 uPa² h)")
     lo = min(float(e.sel_db.min()) for e in exposures)
     hi = max(float(e.sel_db.max()) for e in exposures)

@@ -54,7 +54,7 @@ def to_message(type_name: str, data: Mapping[str, Any]) -> Any:
 
 
 @cache
-def _fields(cls: type) -> dict[str, str]:
+def _fields(cls: type[Any]) -> dict[str, str]:
     return dict(cls.get_fields_and_field_types())
 
 
@@ -83,10 +83,10 @@ def _converter(field_type: str) -> Converter:
     element = seq.group(1) if seq else arr.group(1) if arr else None
     if element is None:
         if "/" in field_type:
-            return lambda v, t=field_type: _builder(message_class(t))(v)
+            return lambda v: _builder(message_class(field_type))(v)
         return _scalar(field_type)
     if "/" in element:
-        return lambda v, t=element: [_builder(message_class(t))(x) for x in v]
+        return lambda v: [_builder(message_class(element))(x) for x in v]
     if element in _FLOAT_TYPES:
         code = _FLOAT_TYPES[element]
         if seq:  # rclpy stores float sequences as array.array
@@ -112,7 +112,8 @@ def _scalar(field_type: str) -> Converter:
 def to_dict(msg: Any) -> dict[str, Any]:
     """The dict (ROS 2 field layout) of an rclpy message: the inverse of :func:`to_message`."""
     out: dict[str, Any] = {}
-    for name, field_type in _fields(type(msg)).items():
+    msg_type: type = type(msg)
+    for name, field_type in _fields(msg_type).items():
         value = getattr(msg, name)
         seq = _SEQUENCE.match(field_type) or _ARRAY.match(field_type)
         if seq is not None:

@@ -95,7 +95,7 @@ class PlannerNode(TwinNode):
                 return SetParametersResult(successful=True)  # already the state's (e.g. our own sync)
             self._applying = True
             try:
-                new = self.state.set_constraints(**changes)
+                new = self.state.set_constraints(None, **changes)
             except MuteError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
             finally:

@@ -322,7 +322,7 @@ class PlannerAgent:
             xy[w, :, 0] = np.interp(times, tt, np.r_[h_xy[keep, 0], f_xy[w, :, 0]])
             xy[w, :, 1] = np.interp(times, tt, np.r_[h_xy[keep, 1], f_xy[w, :, 1]])
             z[w] = np.interp(times, tt, np.r_[h_z[keep], f_z[w]])
-        velocity = np.gradient(xy, times, axis=1) if times.size > 1 else np.zeros_like(xy)
+        velocity = np.asarray(np.gradient(xy, times, axis=1)) if times.size > 1 else np.zeros_like(xy)
         return WhaleTracks(
             times_s=times.copy(),
             xy_m=xy,

@@ -301,11 +301,14 @@ def precompute(
     env = env if env is not None else load_environment()
     hashed, info = provenance()
     chash = content_hash(settings, hashed)
-    if scheduler is not None:
-        address = scheduler if isinstance(scheduler, str) else scheduler.scheduler.address
-        backend = f"dask:{address}"
+    workers = max(1, int(workers or os.cpu_count() or 1))
+    if isinstance(scheduler, str):
+        backend = f"dask:{scheduler}"
+    elif scheduler is not None:
+        if scheduler.scheduler is None:
+            raise MuteError("the Dask client is not connected to a scheduler")
+        backend = f"dask:{scheduler.scheduler.address}"
     else:
-        workers = max(1, int(workers or os.cpu_count() or 1))
         backend = "serial" if workers == 1 else f"processes:{workers}"
 
     def report(**kw: Any) -> PrecomputeReport:
@@ -345,7 +348,7 @@ def precompute(
                 done.add(i)
         n_done_before = len(done)
         todo = sorted(
-            (i for i in range(len(sources)) if i not in done), key=lambda i: -radial_cost(radials[i])
+            (i for i in range(len(sources)) if i not in done), key=lambda i: -radial_cost(list(radials[i]))
         )
         if stop_after is not None:
             todo = todo[: max(0, stop_after)]

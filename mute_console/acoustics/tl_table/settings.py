@@ -165,7 +165,7 @@ class TLTableSettings:
     @property
     def bearings_deg(self) -> NDArray[np.float64]:
         """Radial bearings (deg, grid north, clockwise), ``n_radials`` evenly spaced from 0."""
-        return np.arange(self.n_radials) * (360.0 / self.n_radials)
+        return np.arange(self.n_radials, dtype=np.float64) * (360.0 / self.n_radials)
 
     @property
     def radius_m(self) -> float:

@@ -206,7 +206,7 @@ def content_hash(settings: TLTableSettings, hashed_provenance: dict[str, Any]) -
 
 def machine_info() -> dict[str, Any]:
     """Host, CPU, Python and key library versions (for the record)."""
-    versions = {}
+    versions: dict[str, str | None] = {}
     for pkg in ("numpy", "xarray", "netCDF4", "aubellhop", "dask", "distributed"):
         try:
             versions[pkg] = importlib.metadata.version(pkg)

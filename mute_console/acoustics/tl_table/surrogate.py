@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -90,6 +91,18 @@ from its field translated to the ship (near) to the receiver's own cell seen fro
 
 _SAME_POSITION_M = 1.0
 """A ship closer than this to a table source uses that source alone."""
+
+_PairArrays = tuple[
+    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+    NDArray[np.int64], NDArray[np.float64], NDArray[np.float64], tuple[int, ...],
+]  # fmt: skip
+"""Ship (n, 2), receiver (n, 2), depth (n,), source rows, distances and weights (n, k), pair shape."""
+
+_KernelArgs = tuple[
+    NDArray[np.int16], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+    NDArray[np.float64], NDArray[np.float64], float, float, int, float, float,
+]  # fmt: skip
+"""The table arrays and scalars the pair kernels take first (see ``surrogate_kernel``)."""
 
 
 @dataclass(frozen=True)
@@ -202,7 +215,7 @@ class GriddedSurrogate:
     # --------------------------------------------------------- the field
     def _pairs(
         self, source_xy: ArrayLike, receiver_xy: ArrayLike, receiver_depth_m: ArrayLike
-    ) -> tuple[NDArray[np.float64], ...]:
+    ) -> _PairArrays:
         """Flat pair arrays for the kernel: ship, receiver (n, 2), depth (n,), source rows, distances
         and weights (n, k), and the pair shape. The nearest sources are found once per ship position
         as given (before broadcasting against the receivers)."""
@@ -215,7 +228,7 @@ class GriddedSurrogate:
         lead = ship.shape[:-1]
         pad = (1,) * (len(shape) - len(lead))  # broadcast_pairs aligns trailing axes
 
-        def flat(a: NDArray[np.generic]) -> NDArray[np.generic]:
+        def flat[S: np.generic](a: NDArray[S]) -> NDArray[S]:
             return np.ascontiguousarray(
                 np.broadcast_to(a.reshape(*pad, *lead, k), (*shape, k)).reshape(-1, k)
             )
@@ -226,7 +239,7 @@ class GriddedSurrogate:
             flat(rows), flat(near.distance_m), flat(near.weight), shape,
         )  # fmt: skip
 
-    def _kernel_args(self) -> tuple[object, ...]:
+    def _kernel_args(self) -> _KernelArgs:
         return (
             self._codes2d, self._water, self.radial_end_m, self.source_xy, self._log_r, self.depths_m,
             float(self.ranges_m[0]), float(self.ranges_m[-1]), int(self.bearings_deg.size),
@@ -280,7 +293,7 @@ class GriddedSurrogate:
         r: NDArray[np.float64],
         bearing_deg: NDArray[np.float64],
         depth: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    ) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
         """Masked trilinear lookup of rows ``s`` at (range m, bearing deg, depth bracket).
 
         Returns TL ``[n, band]`` and the interpolation weight that fell on water cells
@@ -342,7 +355,7 @@ class GriddedSurrogate:
         r: NDArray[np.float64],
         bearing_deg: NDArray[np.float64],
         depth: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    ) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
         """:meth:`_lookup` for the pairs where ``need``; the others get the cap and no water weight.
 
         Receivers beyond both bracketing radials' ends (behind land: most pairs when a whale is in
@@ -356,8 +369,8 @@ class GriddedSurrogate:
         tl = np.full((s.size, nf), self.cap_db, np.float32)
         w = np.zeros(s.size)
         if need.any():
-            sub = tuple(d[need] for d in depth)
-            tl[need], w[need] = self._lookup(s[need], r[need], bearing_deg[need], sub)  # type: ignore[arg-type]
+            sub = (depth[0][need], depth[1][need], depth[2][need])
+            tl[need], w[need] = self._lookup(s[need], r[need], bearing_deg[need], sub)
         return tl, w
 
     def _tl_block(
@@ -422,11 +435,11 @@ class GriddedSurrogate:
 
 
 def surrogate_from_file(
-    path: str | os.PathLike[str] | None = None, *, on_stale: StaleAction = "error", **kwargs: object
+    path: str | os.PathLike[str] | None = None, *, on_stale: StaleAction = "error", **kwargs: Any
 ) -> GriddedSurrogate:
     """Load a TL table (default ``assets/tl_table.nc``) and wrap it in a :class:`GriddedSurrogate`.
 
     ``on_stale`` as :func:`load_tl_table`; ``kwargs`` go to :class:`GriddedSurrogate`. The whole
     table is decoded into memory and the file handle closed.
     """
-    return GriddedSurrogate(load_tl_table(path, on_stale=on_stale), **kwargs)  # type: ignore[arg-type]
+    return GriddedSurrogate(load_tl_table(path, on_stale=on_stale), **kwargs)

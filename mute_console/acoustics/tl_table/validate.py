@@ -75,7 +75,7 @@ from mute_console.errors import MuteError
 from mute_console.whales.depth import SRKW_DEPTH, clip_depth
 from mute_console.whales.placement import habitat_for, whale_density
 
-SHIP = {"ship_class": "other", "length_ft": 684.97, "speed_kn": 12.7}
+SHIP: dict[str, Any] = {"ship_class": "other", "length_ft": 684.97, "speed_kn": 12.7}
 """The ship of the broadband received-level error (the paper scenarios' container ship)."""
 
 PairKind = Literal["planning", "uniform"]

@@ -272,7 +272,7 @@ def shortcut_path(
             for j in range(min(n - 1, i + window), i + 1, -1):
                 replaced = along[j] - along[i]
                 if cost(*pts[i], *pts[j]) <= replaced * (1.0 + 1e-12) and region.segment_ok(
-                    *pts[i], *pts[j], step_m
+                    pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1], step_m
                 ):
                     nxt = j
                     break
@@ -572,8 +572,9 @@ def plan_route(
                 f"route {name} ({p[0]:.0f}, {p[1]:.0f}) UTM m is not navigable water (depth >= {need:.1f} m) "
                 "inside the lane corridor"
             )
-    if guide_xy is None and getattr(env, "centreline", None) is not None:
-        guide_xy = env.centreline.xy
+    centreline = getattr(env, "centreline", None)
+    if guide_xy is None and centreline is not None:
+        guide_xy = centreline.xy
     guide = None if guide_xy is None else np.asarray(guide_xy, dtype=float)
     section_m = None if section_nm is None else float(section_nm) * NM_M
     sections, guide_line = split_sections(
@@ -590,7 +591,9 @@ def plan_route(
     for k_sec, sec in enumerate(sections):
         if sec.fixed:
             for k in range(sec.xy.shape[0] - 1):
-                if not region.segment_ok(*sec.xy[k], *sec.xy[k + 1], resolution_m):
+                if not region.segment_ok(
+                    sec.xy[k, 0], sec.xy[k, 1], sec.xy[k + 1, 0], sec.xy[k + 1, 1], resolution_m
+                ):
                     raise MuteError(
                         f"the lane centreline through the narrow passage at {sec.s0_m / NM_M:.1f}-"
                         f"{sec.s1_m / NM_M:.1f} NM is not navigable for draft + clearance {need:.1f} m"
@@ -638,7 +641,7 @@ def plan_route(
     raw_cost = polyline_cost(raw, cost)
     xy = shortcut_path(raw, cost, region, resolution_m) if simplify else raw
     for k in range(xy.shape[0] - 1):
-        if not region.reference_segment_ok(*xy[k], *xy[k + 1], resolution_m):
+        if not region.reference_segment_ok(xy[k, 0], xy[k, 1], xy[k + 1, 0], xy[k + 1, 1], resolution_m):
             raise MuteError(
                 f"planned route segment {k} ({xy[k][0]:.0f}, {xy[k][1]:.0f}) -> ({xy[k + 1][0]:.0f}, "
                 f"{xy[k + 1][1]:.0f}) UTM m leaves navigable water or the corridor (planner bug)"

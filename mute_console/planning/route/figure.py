@@ -91,9 +91,9 @@ def plot_route(
         )
     if whale_xy_m is not None:
         wxy = np.asarray(whale_xy_m, dtype=float) / 1e3
-        for w in range(wxy.shape[0]):
-            ax.plot(wxy[w, :, 0], wxy[w, :, 1], color="#1a9850", lw=1)
-            ax.plot(*wxy[w, 0], "^", color="#1a9850", ms=6)
+        for i in range(wxy.shape[0]):
+            ax.plot(wxy[i, :, 0], wxy[i, :, 1], color="#1a9850", lw=1)
+            ax.plot(*wxy[i, 0], "^", color="#1a9850", ms=6)
     ax.set_xlim(x0 / 1e3, x1 / 1e3)
     ax.set_ylim(y0 / 1e3, y1 / 1e3)
     ax.set_aspect("equal")

@@ -96,12 +96,12 @@ class CostRaster:
     @property
     def x(self) -> NDArray[np.float64]:
         """Cell-centre eastings (m), (nx,)."""
-        return self.x0_m + self.cell_m * np.arange(self.shape[1])
+        return self.x0_m + self.cell_m * np.arange(self.shape[1], dtype=np.float64)
 
     @property
     def y(self) -> NDArray[np.float64]:
         """Cell-centre northings (m), (ny,)."""
-        return self.y0_m + self.cell_m * np.arange(self.shape[0])
+        return self.y0_m + self.cell_m * np.arange(self.shape[0], dtype=np.float64)
 
     def sample(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
         """Bilinear r at UTM point(s) (m), clamped to the raster's edge values outside it."""
@@ -221,7 +221,7 @@ def exposure_cost_raster(
     X, Y = np.meshgrid(x0 + cell_m * np.arange(nx), y0 + cell_m * np.arange(ny))
     near = shapely.buffer(region, 1.5 * cell_m)
     shapely.prepare(near)
-    need = shapely.intersects_xy(near, X, Y)
+    need = np.asarray(shapely.intersects_xy(near, X, Y))
     cx, cy = X[need], Y[need]
 
     levels = ship_source_levels(ship_class, float(length_m), field.bands, source_model)

@@ -293,7 +293,7 @@ def make_order_lattice(problem: SpeedProblem, lat: Lattice) -> OrderLattice:
     limited = c.max_orders is not None
     hold = c.hold_legs(problem.dt_s) if c.min_interval_min > 0 else 1
     ramps = limited or hold > 1
-    return OrderLattice(max_step, hold, int(c.max_orders) if limited else -1, ramps)
+    return OrderLattice(max_step, hold, int(c.max_orders) if c.max_orders is not None else -1, ramps)
 
 
 @nb.njit(cache=True)

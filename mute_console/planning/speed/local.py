@@ -38,8 +38,8 @@ def polish_speeds(
     after ``max_iterations``.
     """
     x = problem.repair(np.asarray(speeds_kn, dtype=float))[0]
-    f, g = problem.objective_and_gradient(x)
-    f, g = float(f[0]), g[0]
+    f_pop, g_pop = problem.objective_and_gradient(x)
+    f, g = float(f_pop[0]), g_pop[0]
     span = problem.speed_max_kn - problem.speed_min_kn
     alpha = 0.1 * span / max(float(np.max(np.abs(g))), 1e-12)  # first step moves ~0.1 of the bound range
     halvings = 0.5 ** np.arange(TRIALS)
@@ -63,8 +63,8 @@ def polish_speeds(
             continue
         k = int(np.argmax(ok))
         x_new = trials[k]
-        f_new, g_new = problem.objective_and_gradient(x_new)
-        f_new, g_new = float(f_new[0]), g_new[0]
+        f_pop, g_pop = problem.objective_and_gradient(x_new)
+        f_new, g_new = float(f_pop[0]), g_pop[0]
         s, y = x_new - x, g_new - g
         sy = float(s @ y)
         alpha = float(np.clip(float(s @ s) / sy, 1e-8 * span, 1e3 * span)) if sy > 0 else 1e3 * span

@@ -314,9 +314,9 @@ class SpeedProblem:
         if np.any(offset < 0) or np.any(offset + width > other.window):
             return False
         cols = offset[:, None] + np.arange(width)[None, :]
-        self.n_whales = other.n_whales
-        self.sl0_band_db = other.sl0_band_db
-        self.weighting_band_db = other.weighting_band_db
+        self.n_whales: int = other.n_whales
+        self.sl0_band_db: NDArray[np.float64] = other.sl0_band_db
+        self.weighting_band_db: NDArray[np.float64] = other.weighting_band_db
         self._set_power(np.take_along_axis(other._power, cols[None, :, :], axis=2))
         self.tables_reused = True
         return True
@@ -568,7 +568,7 @@ class SpeedProblem:
     @property
     def leg_times_s(self) -> NDArray[np.float64]:
         """Absolute leg boundary times (s), (n_legs + 1,)."""
-        return self.start_time_s + np.arange(self.n_legs + 1) * self.dt_s
+        return self.start_time_s + np.arange(self.n_legs + 1, dtype=np.float64) * self.dt_s
 
     def voyage(self, speeds_kn: ArrayLike, label: str = "optimised speeds") -> Voyage:
         """The Voyage sailing ``speeds_kn`` (n_legs,) (kn) along the route (boundaries on the polyline)."""

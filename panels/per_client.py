@@ -38,7 +38,7 @@ import logging
 import threading
 import time
 from collections.abc import Callable, Hashable
-from typing import Any
+from typing import Any, Literal
 
 import viser
 from viser._messages import GuiUpdateMessage
@@ -49,6 +49,9 @@ from mute_console.console.audit import Client
 log = logging.getLogger(__name__)
 
 Build = Callable[[viser.GuiApi], Any]
+
+NoticeColour = Literal["gray", "red", "green", "blue", "yellow", "orange"]
+"""Colours of a tab's notifications."""
 """Makes one copy of an element with a tab's ``client.gui`` (``lambda gui: gui.add_text(...)``)."""
 
 EVENT_INTERVAL_S = 0.1
@@ -377,13 +380,13 @@ class TabInputs:
         for client in clients:
             callback(client)
 
-    def notify(self, client: Client, title: str, body: str, color: str = "yellow") -> None:
+    def notify(self, client: Client, title: str, body: str, color: NoticeColour = "yellow") -> None:
         """A notification in one tab only."""
         handle = self.clients.get(client) if isinstance(client, int) else None
         if handle is None:
             return
         try:
-            handle.add_notification(title, body, color=color, auto_close_seconds=8.0)  # type: ignore[arg-type]
+            handle.add_notification(title, body, color=color, auto_close_seconds=8.0)
         except Exception:
             log.debug("notification to tab %s failed", client, exc_info=True)
 
@@ -418,6 +421,8 @@ class TabInputs:
     def refuse(self, event: viser.GuiEvent, element: TabElement) -> None:
         """A tab used an element its role does not allow: set its copy back, tell it, audit it."""
         cid = event.client_id
+        if cid is None:
+            return
         handle = element.of(cid)
         if handle is not None:
             element._apply(cid, handle, {"value": element.value} if element.value is not None else {})
@@ -492,8 +497,8 @@ class TabInputs:
                 element.copies.pop(client.client_id, None)
             cid = client.client_id
             with self._tlock:
-                for key in [k for k in self._handled if k[2] == cid]:
-                    del self._handled[key]
+                for handled in [k for k in self._handled if k[2] == cid]:
+                    del self._handled[handled]
             for key in [k for k in self._refused if k[0] == cid]:
                 del self._refused[key]
         self.later.cancel_where(lambda k: _of_tab(k, cid))

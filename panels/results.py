@@ -411,7 +411,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
                     data, configs, title=title, scales=scales, bands=bands or None,  # type: ignore[arg-type]
                     axes=({"label": "t (h)"}, {"label": unit}), aspect=1.6, order=1.0 + k,
                     padding=CHART_PADDING,
-                    cursor={"sync": {"key": CURSOR_SYNC_KEY}},  # type: ignore[typeddict-item]
+                    cursor={"sync": {"key": CURSOR_SYNC_KEY}},
                     legend={"show": chart == "speed"},
                 )  # fmt: skip
 

@@ -35,6 +35,8 @@ from mute_console.sim.state import Constraints, ReplanStatus
 from panels.per_client import TabElement
 
 if TYPE_CHECKING:
+    from viser._gui_handles import GuiProgressBarHandle
+
     from scene.app import ConsoleApp
 
 SETTLE_S = 0.6
@@ -71,7 +73,7 @@ class WhatIfPanel:
     applied: viser.GuiMarkdownHandle
     replan: TabElement
     cancel: TabElement
-    progress: viser.GuiProgressBarHandle
+    progress: GuiProgressBarHandle
     status: viser.GuiMarkdownHandle
     orders_on: TabElement | None = None
     orders: dict[str, TabElement] | None = None
@@ -315,7 +317,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> WhatIfPanel:
 
     def show_status(_topic: str, st: ReplanStatus) -> None:
         running = st.state == "running"
-        progress.value = (
+        progress.value = (  # type: ignore[misc]
             float(min(max(st.progress, 0.0), 1.0) * 100.0)
             if running
             else (100.0 if st.state == "done" else 0.0)

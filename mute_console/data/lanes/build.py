@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, MultiPolygon
+from shapely.geometry import LineString, MultiPolygon, Polygon
 
 from mute_console.data.bathymetry import BathymetryGrid
 from mute_console.data.coastline import Coastline
@@ -103,7 +103,7 @@ def build_lanes(
         main = max(corridor.geoms, key=lambda g: g.intersection(centreline.line).length)
         log.warning("lane corridor had %d parts; keeping the one along the centreline", len(corridor.geoms))
         corridor = main
-    if not corridor.buffer(1.0).covers(centreline.line):
+    if not isinstance(corridor, Polygon) or not corridor.buffer(1.0).covers(centreline.line):
         raise MuteError("lane corridor does not contain the outbound centreline")
     widths = dict(known.widths)
     widths.update({f"scheme_{k}": v for k, v in sw.items()})

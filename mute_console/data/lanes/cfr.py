@@ -125,6 +125,8 @@ def build_known_pieces(doc: dict[str, Any]) -> KnownPieces:
         ]
     )
     junction = shapely.convex_hull(shapely.multipoints(junction_pts))
+    if not isinstance(junction, Polygon):
+        raise MuteError("the JdF lane ends do not span an area")
     add(
         "JdF junction area (hull of lane ends)",
         "167.1312*",

@@ -15,6 +15,7 @@ from shapely.geometry.base import BaseGeometry
 from mute_console.data.coastline import utm_geometry_to_ll
 from mute_console.data.lanes.centreline import Centreline
 from mute_console.data.lanes.settings import LaneSettings
+from mute_console.errors import MuteError
 
 PieceKind = Literal["lane", "separation_zone", "precautionary_area", "gap_corridor"]
 Direction = Literal["outbound", "inbound", "other", "both"]
@@ -83,6 +84,8 @@ class ShippingLanes:
         allowed = shapely.difference(self.corridor, banned)
         if isinstance(allowed, MultiPolygon):
             allowed = max(allowed.geoms, key=lambda g: g.intersection(self.centreline.line).length)
+        if not isinstance(allowed, Polygon):
+            raise MuteError(f"the outbound corridor is a {allowed.geom_type}, not a polygon")
         return allowed
 
     @property

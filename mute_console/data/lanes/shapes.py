@@ -6,17 +6,21 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
 
 Pts = NDArray[np.float64]
 """An (n, 2) array of UTM x, y (m)."""
 
 
+def _area(geom: BaseGeometry) -> float:
+    return float(geom.area)
+
+
 def valid_polygon(pts: Pts) -> Polygon:
     poly = Polygon(pts)
     if not poly.is_valid:
-        poly = shapely.make_valid(poly)
-        if not isinstance(poly, Polygon):
-            poly = max(getattr(poly, "geoms", [poly]), key=lambda g: g.area)
+        valid = shapely.make_valid(poly)
+        poly = valid if isinstance(valid, Polygon) else max(getattr(valid, "geoms", [valid]), key=_area)
     return shapely.geometry.polygon.orient(poly)
 
 

@@ -211,7 +211,8 @@ class SpeedGA(Algorithm):
         assert infills.G is not None
         self.success_rate = self._survive(infills.X, infills.F[:, 0], infills.G[:, 0])
         self._adapt()
-        self.pop = ArrayPopulation(self.X).set(F=self.F[:, None], G=self.G[:, None])  # type: ignore[assignment]
+        assert self.X is not None and self.F is not None and self.G is not None
+        self.pop = ArrayPopulation(self.X).set(F=self.F[:, None], G=self.G[:, None])
         if self._asked_at is not None:
             self.elapsed_s += time.perf_counter() - self._asked_at
             self._asked_at = None

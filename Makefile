@@ -1,6 +1,7 @@
 # MUTE console: two commands do all set-up.
 #   make run   - create the venv if needed, install, start the console on the default scenario
 #   make test  - create the venv if needed, install, lint (ruff, mypy), run the test suite
+#   make test-long - the cases left out of make test for time (marker "long": each over 40 s)
 #   make fuzz  - the long robustness profile (hypothesis, random; MUTE_FUZZ_EXAMPLES per property, 400)
 SHELL := /bin/sh
 VENV := .venv
@@ -8,7 +9,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 SCENARIO ?= scenarios/C1M2.yaml
 
-.PHONY: run test venv lint bench fuzz clean-venv
+.PHONY: run test test-long venv lint bench fuzz clean-venv
 
 $(STAMP): pyproject.toml constraints.txt
 	@PYTHON=$$(tools/find-python.sh) || exit 1; \
@@ -25,7 +26,11 @@ run: $(STAMP)
 test: $(STAMP)
 	@tools/ensure-chromium.sh
 	$(PY) -m ruff check .
-	@tools/test-and-typecheck.sh $(PY)
+	@tools/test-and-typecheck.sh $(PY) -m "not long"
+
+test-long: $(STAMP)
+	@tools/ensure-chromium.sh
+	$(PY) -m pytest -q -m long
 
 fuzz: $(STAMP)
 	MUTE_FUZZ_PROFILE=fuzz MUTE_FUZZ_REPORT=$${MUTE_FUZZ_REPORT:-docs/results/robustness_fuzz.json} \

@@ -244,6 +244,7 @@ PRECOMPUTE = ["tl", "precompute", "--model", "analytic", "--limit-sources", "40"
 """A small analytic table: many quick sources, so a signal lands between part files."""
 
 
+@pytest.mark.long  # make test-long
 def test_signals_during_tl_precompute_keep_the_parts_and_resume(tmp_path: Path) -> None:
     """SIGINT / SIGTERM / kill -9 mid-precompute: every saved part stays readable and a rerun finishes
     the table, equal to an uninterrupted one (same content hash)."""

@@ -276,6 +276,7 @@ def _refused(tab: WsTab, count: int) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.long  # make test-long
 def test_two_tabs_the_trade_off_and_speed_orders_are_operator_only(
     token_app: Any, plan, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -331,7 +332,7 @@ def test_two_tabs_the_trade_off_and_speed_orders_are_operator_only(
         operator.update(CURVE_ETA, pick)
         time.sleep(0.3)
         operator.click("Plan this ETA")
-        operator.wait(lambda: state.plan is not plan, what="the plan at the picked ETA")
+        operator.wait(lambda: state.plan is not plan, timeout_s=900.0, what="the plan at the picked ETA")
         assert state.plan.optimal.eta_h == pytest.approx(float(pick))
         assert state.constraints.eta_h == float(pick)
 

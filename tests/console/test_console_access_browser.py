@@ -45,6 +45,7 @@ def compute_button(page: Any) -> Any:
     return page.get_by_role("button", name="Compute trade-off")
 
 
+@pytest.mark.long  # make test-long
 def test_a_viewer_cannot_replan_an_operator_can(
     browser: Any, token_app: Any, plan: Plan, artifacts: Path
 ) -> None:

@@ -98,6 +98,7 @@ def test_schedule_panel_shows_the_waypoints_and_sends_the_files(
     _shot(page, artifacts / "console_schedule.png")
 
 
+@pytest.mark.long  # make test-long
 def test_speed_orders_in_the_what_if_panel_reach_the_plan(
     page: Any, app: Any, plan: Plan, artifacts: Path
 ) -> None:
@@ -132,6 +133,7 @@ def test_speed_orders_in_the_what_if_panel_reach_the_plan(
         state.set_plan(plan)
 
 
+@pytest.mark.long  # make test-long
 def test_tradeoff_curve_and_planning_a_point(page: Any, app: Any, plan: Plan, artifacts: Path) -> None:
     state = app.session.state
     job = app.panels["results"].tradeoff["job"]

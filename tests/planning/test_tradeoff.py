@@ -21,6 +21,7 @@ def _json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
+@pytest.mark.long  # make test-long
 def test_each_point_is_mute_plan_dp_at_that_eta(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     fig = tmp_path / "tradeoff.png"
     doc = _json(

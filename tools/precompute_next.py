@@ -1,7 +1,8 @@
 """Precompute the next default TL table: surface images at both ends, surface depths, seabed by region.
 
 Resumable: rerun after an interruption. Writes assets/tl_table_next.nc (parts in
-assets/tl_table_next.nc.parts/) so the shipped table stays usable until this one is done.
+assets/tl_table_next.nc.parts/, kept after assembly) so the shipped table stays usable until this
+one is done.
 """
 
 from __future__ import annotations
@@ -24,5 +25,7 @@ NEXT = DEFAULT_TL_SETTINGS.with_changes(
 )
 
 if __name__ == "__main__":
-    report = precompute(NEXT, "assets/tl_table_next.nc", workers=int(sys.argv[1]) if len(sys.argv) > 1 else 2)
+    workers = int(sys.argv[1]) if len(sys.argv) > 1 else 2
+    # keep_parts: landing re-assembles the table from its parts once the code around it is final
+    report = precompute(NEXT, "assets/tl_table_next.nc", workers=workers, keep_parts=True)
     print(report.to_dict())

@@ -39,7 +39,36 @@ WhaleMotion = Literal["static", "linear", "ou"]
 ReplanCancelled = PlanCancelled
 """The operator cancelled a running replan (not an error: the previous plan stays)."""
 
-PLANNING = threading.Lock()
+REPLAN_HOLDER = "replan"
+"""How a replan names itself on :data:`PLANNING`."""
+
+
+class PlanningLock:
+    """A process-wide lock that remembers who holds it, so a waiter can say what it waits for."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self.holder = ""
+        """What holds the lock now (``"replan"``, ``"the ETA trade-off"``), or "" when free."""
+
+    def acquire(self, holder: str, timeout: float = -1.0) -> bool:
+        """Take the lock for ``holder``; False if ``timeout`` (s) ran out first."""
+        if not self._lock.acquire(timeout=timeout):
+            return False
+        self.holder = holder
+        return True
+
+    def release(self) -> None:
+        """Give the lock back."""
+        self.holder = ""
+        self._lock.release()
+
+    def locked(self) -> bool:
+        """True while someone holds the lock."""
+        return self._lock.locked()
+
+
+PLANNING = PlanningLock()
 """Held by the one replan that plans at a time, in the whole process.
 
 Plans share the environment's prepared shapely/GEOS geometries (land, lanes,
@@ -248,11 +277,12 @@ class Replanner:
             self.state.set_replan(ReplanStatus("failed", 0.0, msg, reason))
             self.state.notify("error", f"replan failed, keeping the previous plan: {msg}")
 
-        if previous is not None and previous.is_alive():
+        holder = PLANNING.holder
+        if (previous is not None and previous.is_alive()) or holder == REPLAN_HOLDER:
             progress(0.0, "waiting for the cancelled replan to stop")
-        elif PLANNING.locked():
-            progress(0.0, "waiting for another plan to finish (the ETA trade-off)")
-        while not PLANNING.acquire(timeout=0.1):
+        elif holder:
+            progress(0.0, f"waiting for another plan to finish ({holder})")
+        while not PLANNING.acquire(REPLAN_HOLDER, timeout=0.1):
             if cancel.is_set():
                 return  # cancelled while waiting: cancel() already reported it
         from_cache = False

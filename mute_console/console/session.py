@@ -130,6 +130,7 @@ class ConsoleSession:
         self._t = 0.0
         self._lock = threading.RLock()
         self._listeners: list[Callable[[ConsoleSession], None]] = []
+        self._redraw = threading.RLock()
         self.audit = AuditLog()
         self.history = PlanHistory()
         self.scenario_file: tuple[Path, int | None, int | None] | None = None
@@ -154,6 +155,10 @@ class ConsoleSession:
         self._changed()
 
     def _changed(self) -> None:
+        with self._redraw:  # the views rebuild handles: one redraw at a time, whichever thread asks
+            self._call_listeners()
+
+    def _call_listeners(self) -> None:
         for cb in list(self._listeners):
             try:
                 cb(self)

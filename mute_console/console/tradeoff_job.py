@@ -91,7 +91,7 @@ class TradeoffJob:
         def run() -> None:
             if PLANNING.locked():
                 self._set(TradeoffStatus("running", 0.0, "waiting for the replan to finish"))
-            while not PLANNING.acquire(timeout=0.1):
+            while not PLANNING.acquire("the ETA trade-off", timeout=0.1):
                 if self._cancel.is_set():
                     self._set(TradeoffStatus("cancelled", 0.0, "trade-off cancelled"))
                     return

@@ -118,3 +118,35 @@ def test_results_panel_shows_the_bands(browser: Any, env, field, plan: Plan, art
         if page is not None:
             page.close()
         app.close()
+
+
+def test_results_panel_redraws_from_several_threads_at_once(env, field, plan: Plan, caplog) -> None:
+    """The session calls its listeners from the replan thread, the live feed and the UI at once."""
+    import logging
+    import threading
+
+    from test_console_browser import start_app
+
+    session = ConsoleSession(env=env, field=field)
+    session.open_scenario(plan.scenario, plan=False)
+    session.state.set_plan(plan)
+    app = start_app(session)
+    try:
+        go = threading.Barrier(4)
+
+        def redraw() -> None:
+            go.wait()
+            for _ in range(5):
+                session.refresh()
+
+        with caplog.at_level(logging.ERROR):
+            threads = [threading.Thread(target=redraw) for _ in range(4)]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join(120.0)
+        assert not [r for r in caplog.records if "listener failed" in r.getMessage()]
+        assert set(app.panels["results"].charts) >= {"speed"}
+    finally:
+        app.close()
+        session.close()

@@ -171,3 +171,24 @@ def test_only_one_replan_plans_at_a_time_however_many_were_cancelled(env, field,
     assert replanner.wait(60.0)
     assert most[0] == 1
     assert state.replan.state == "done" and state.replan.reason == "C" and state.plan is plan
+
+
+def test_a_replan_waiting_for_the_trade_off_says_so(env, field, plan: Plan) -> None:
+    """The status names what holds the planning lock, so the operator knows what the replan waits for."""
+    import time
+
+    from mute_console.console.replan import PLANNING, Replanner
+    from mute_console.sim.state import TwinState
+
+    state = TwinState()
+    state.set_scenario(plan.scenario)
+    replanner = Replanner(state, env, field, plan_fn=lambda *_a, **_k: plan)
+    assert PLANNING.acquire("the ETA trade-off", timeout=5.0)
+    try:
+        assert replanner.start(plan.scenario, reason="A")
+        time.sleep(0.3)
+        assert state.replan.message == "waiting for another plan to finish (the ETA trade-off)"
+    finally:
+        PLANNING.release()
+    assert replanner.wait(30.0)
+    assert state.replan.state == "done" and PLANNING.holder == ""

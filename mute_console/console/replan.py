@@ -15,11 +15,12 @@ and reuses its whales and speed tables where their content is unchanged.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import re
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -39,8 +40,10 @@ WhaleMotion = Literal["static", "linear", "ou"]
 ReplanCancelled = PlanCancelled
 """The operator cancelled a running replan (not an error: the previous plan stays)."""
 
-REPLAN_HOLDER = "replan"
-"""How a replan names itself on :data:`PLANNING`."""
+REPLAN_HOLDER = "the replan"
+"""How a replan names itself on :data:`PLANNING` (the names below are what a waiting plan shows)."""
+TRADEOFF_HOLDER = "the ETA trade-off"
+ENSEMBLE_HOLDER = "the whale-draw ensemble"
 
 
 class PlanningLock:
@@ -48,8 +51,25 @@ class PlanningLock:
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
+        self._count = threading.Lock()
+        self._queued = 0
         self.holder = ""
-        """What holds the lock now (``"replan"``, ``"the ETA trade-off"``), or "" when free."""
+        """What holds the lock now (``"the replan"``, ``"the ETA trade-off"``), or "" when free."""
+
+    @contextlib.contextmanager
+    def queue(self) -> Iterator[None]:
+        """Mark the caller as waiting for the lock (background work gives way: :meth:`contended`)."""
+        with self._count:
+            self._queued += 1
+        try:
+            yield
+        finally:
+            with self._count:
+                self._queued -= 1
+
+    def contended(self) -> bool:
+        """True while a plan waits in :meth:`queue` (the whale-draw ensemble then stops and retries later)."""
+        return self._queued > 0
 
     def acquire(self, holder: str, timeout: float = -1.0) -> bool:
         """Take the lock for ``holder``; False if ``timeout`` (s) ran out first."""
@@ -77,7 +97,9 @@ two plans at once can crash the process with a segmentation fault. A
 cancelled replan still finishing its stage keeps the lock; the next one
 waits for it (and can itself be cancelled while waiting), however many were
 cancelled in between. The console's ETA trade-off
-(:class:`~mute_console.console.tradeoff_job.TradeoffJob`) plans under it too.
+(:class:`~mute_console.console.tradeoff_job.TradeoffJob`) plans under it too,
+and so does the whale-draw ensemble of the plan on screen, which gives way to
+any plan that queues for the lock and starts again after it.
 """
 
 
@@ -282,9 +304,10 @@ class Replanner:
             progress(0.0, "waiting for the cancelled replan to stop")
         elif holder:
             progress(0.0, f"waiting for another plan to finish ({holder})")
-        while not PLANNING.acquire(REPLAN_HOLDER, timeout=0.1):
-            if cancel.is_set():
-                return  # cancelled while waiting: cancel() already reported it
+        with PLANNING.queue():
+            while not PLANNING.acquire(REPLAN_HOLDER, timeout=0.1):
+                if cancel.is_set():
+                    return  # cancelled while waiting: cancel() already reported it
         from_cache = False
         try:
             if cancel.is_set():

@@ -29,6 +29,7 @@ from __future__ import annotations
 import logging
 import math
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,7 +42,15 @@ from mute_console.acoustics.tl_field import TransmissionLossField, field_by_name
 from mute_console.console.access import Access, AccessDenied
 from mute_console.console.audit import AuditLog, Client, client_name
 from mute_console.console.history import PlanHistory
-from mute_console.console.replan import Optimizer, Replanner, WhaleMotion, WhatIf, scenario_with
+from mute_console.console.replan import (
+    ENSEMBLE_HOLDER,
+    PLANNING,
+    Optimizer,
+    Replanner,
+    WhaleMotion,
+    WhatIf,
+    scenario_with,
+)
 from mute_console.console.replay_source import RecordedVoyage
 from mute_console.console.series import ResultSeries, Which, series_from_plan, series_from_recording
 from mute_console.console.what_if_input import FIELD_WORDS
@@ -376,11 +385,32 @@ class ConsoleSession:
         if "replanned_at_s" in plan.timings_s:
             return  # a live replan: the voyage so far was sailed past the real whales, no draws of it
 
+        def evaluate() -> EnsembleResult | None:
+            """The ensemble, under the planning lock; None if the plan went stale.
+
+            The draws share the habitat's prepared geometries with planning, so
+            they wait for the lock and stop whenever a plan queues for it (then
+            start again once that plan is done, unless it replaced this one)."""
+            while not stale():
+                if PLANNING.contended() or not PLANNING.acquire(ENSEMBLE_HOLDER, timeout=0.1):
+                    time.sleep(0.1)
+                    continue
+                try:
+                    return evaluate_ensemble(
+                        plan, n, env=self.env, field=self.field,
+                        cancelled=lambda: stale() or PLANNING.contended(),
+                    )  # fmt: skip
+                except PlanCancelled:
+                    continue
+                finally:
+                    PLANNING.release()
+            return None
+
         def work() -> None:
             try:
-                result = evaluate_ensemble(plan, n, env=self.env, field=self.field, cancelled=stale)
-            except PlanCancelled:
-                return
+                result = evaluate()
+                if result is None:
+                    return
             except MuteError as exc:  # e.g. voyages with different sample times: no bands
                 log.info("no ensemble for this plan: %s", exc)
                 return

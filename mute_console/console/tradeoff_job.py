@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from mute_console.console.audit import Client
-from mute_console.console.replan import PLANNING
+from mute_console.console.replan import PLANNING, TRADEOFF_HOLDER
 from mute_console.errors import MuteError
 from mute_console.planning.plan import PlanCancelled
 from mute_console.planning.tradeoff import Tradeoff, eta_grid, eta_tradeoff
@@ -89,12 +89,13 @@ class TradeoffJob:
         self._cancel.clear()
 
         def run() -> None:
-            if PLANNING.locked():
-                self._set(TradeoffStatus("running", 0.0, "waiting for the replan to finish"))
-            while not PLANNING.acquire("the ETA trade-off", timeout=0.1):
-                if self._cancel.is_set():
-                    self._set(TradeoffStatus("cancelled", 0.0, "trade-off cancelled"))
-                    return
+            if PLANNING.holder:
+                self._set(TradeoffStatus("running", 0.0, f"waiting for {PLANNING.holder} to finish"))
+            with PLANNING.queue():
+                while not PLANNING.acquire(TRADEOFF_HOLDER, timeout=0.1):
+                    if self._cancel.is_set():
+                        self._set(TradeoffStatus("cancelled", 0.0, "trade-off cancelled"))
+                        return
             try:
                 result = eta_tradeoff(
                     scenario, etas, self.session.env, self.session.field,

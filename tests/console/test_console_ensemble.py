@@ -150,3 +150,45 @@ def test_results_panel_redraws_from_several_threads_at_once(env, field, plan: Pl
     finally:
         app.close()
         session.close()
+
+
+def test_the_ensemble_plans_under_the_lock_and_gives_way_to_a_replan(env, field, plan: Plan, monkeypatch) -> None:
+    """Whale draws share prepared geometries with planning: never beside a plan; a queued replan goes first."""
+    import threading
+
+    import mute_console.planning.ensemble as ensemble
+    from mute_console.console.replan import ENSEMBLE_HOLDER, PLANNING, REPLAN_HOLDER
+
+    holders: list[str] = []
+    started = threading.Event()
+    real = ensemble.evaluate_ensemble
+
+    def watched(*args: Any, **kwargs: Any) -> Any:
+        holders.append(PLANNING.holder)
+        started.set()
+        cancelled = kwargs["cancelled"]
+        deadline = time.monotonic() + 60.0
+        while not cancelled() and time.monotonic() < deadline and len(holders) == 1:
+            time.sleep(0.05)  # the first run lasts until something asks it to stop
+        return real(*args, **kwargs)
+
+    def replan_fn(*_args: Any, **_kwargs: Any) -> Plan:
+        holders.append(PLANNING.holder)
+        return plan
+
+    monkeypatch.setattr(ensemble, "evaluate_ensemble", watched)
+    session = ConsoleSession(env=env, field=field)
+    session.ensemble_draws = DRAWS
+    session.replanner.plan_fn = replan_fn
+    try:
+        session.open_scenario(plan.scenario, plan=False)
+        session.state.set_plan(plan)
+        assert started.wait(60.0)
+        assert session.replanner.start(plan.scenario, reason="what-if")
+        assert session.replanner.wait(60.0) and session.state.replan.state == "done"
+        wait_for(lambda: session.ensemble_for(session.state.plan) is not None, what="the ensemble after the replan")
+        assert holders[0] == ENSEMBLE_HOLDER and holders[1] == REPLAN_HOLDER
+        assert all(h == ENSEMBLE_HOLDER for h in holders[2:])
+        wait_for(lambda: PLANNING.holder == "", what="the ensembles to let go of the lock")
+    finally:
+        session.close()

@@ -302,6 +302,11 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
         ),
         action="trade-off",
     )
+    t_cancel = tabs.add(
+        t_folder,
+        lambda g: g.add_button("Cancel trade-off", disabled=True, hint="stop computing the curve", order=2.5),
+        action="trade-off", disabled=True,
+    )  # fmt: skip
     t_eta = tabs.add(
         t_folder,
         lambda g: g.add_dropdown(CURVE_ETA, ["-"], initial_value="-", disabled=True, order=3.0),
@@ -317,7 +322,14 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
     panel = ResultsPanel(folder, table, history, pin, legend)
     draw = threading.RLock()  # the session calls back from several threads (replan, live feed, UI)
     job = TradeoffJob(session)
-    panel.tradeoff = {"status": t_status, "compute": t_compute, "eta": t_eta, "plan": t_plan, "chart": None}
+    panel.tradeoff = {
+        "status": t_status,
+        "compute": t_compute,
+        "cancel": t_cancel,
+        "eta": t_eta,
+        "plan": t_plan,
+        "chart": None,
+    }
     panel.tradeoff["job"] = job
     t_status.content = tradeoff_markdown(job)
 
@@ -328,6 +340,7 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
     def _show_tradeoff(j: TradeoffJob) -> None:
         t_status.content = tradeoff_markdown(j)
         t_compute.disabled = j.status.state == "running"  # (the thread is still alive when it reports done)
+        t_cancel.disabled = j.status.state != "running"
         if j.status.state != "done" or j.result is None:
             return
         ok = sorted((p for p in j.result.feasible() if p.eta_h in j.result.plans), key=lambda p: p.eta_h)
@@ -363,6 +376,13 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
             tabs.notify(client, "Viewer", str(exc))
             return
         session.audit.record(client, "trade-off", "started" if ok else "refused", job.status.message)
+
+    @t_cancel.on_click
+    def _(event: viser.GuiEvent) -> None:
+        try:
+            job.cancel(client=event.client_id)
+        except AccessDenied as exc:
+            tabs.notify(event.client_id, "Viewer", str(exc))
 
     @t_eta.on_update
     def _(_event: viser.GuiEvent) -> None:

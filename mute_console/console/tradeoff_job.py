@@ -147,10 +147,15 @@ class TradeoffJob:
         )
         return chosen
 
-    def cancel(self) -> bool:
+    def cancel(self, client: Client = None) -> bool:
+        """Stop the running computation (it reports ``cancelled``); False if none runs.
+
+        AccessDenied if ``client`` is a viewer."""
+        self.session.authorize(client, "trade-off")
         if not self.running:
             return False
         self._cancel.set()
+        self.session.audit.record(client, "trade-off", "cancelled", self.status.message)
         return True
 
     def wait(self, timeout_s: float | None = None) -> bool:

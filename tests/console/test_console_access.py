@@ -156,6 +156,7 @@ def test_session_refuses_every_change_from_a_viewer_and_lets_it_scrub(env, field
         lambda: session.pin_plan(viewer),
         lambda: session.set_speed_orders(viewer, {"max_orders": 2}),
         lambda: job.start(client=viewer),
+        lambda: job.cancel(client=viewer),
         lambda: job.plan_eta(plan.optimal.eta_h + 1.0, client=viewer),
     ]
     for call in calls:

@@ -138,9 +138,12 @@ def test_tradeoff_curve_and_planning_a_point(page: Any, app: Any, plan: Plan, ar
     state = app.session.state
     job = app.panels["results"].tradeoff["job"]
     try:
+        cancel = page.get_by_role("button", name="Cancel trade-off")
+        assert cancel.is_disabled()  # nothing to cancel yet
         page.get_by_role("button", name="Compute trade-off").click()
         _wait(lambda: job.status.state in ("done", "failed"), what="the trade-off")
         assert job.status.state == "done", job.status.message
+        _wait(lambda: cancel.is_disabled(), what="Cancel trade-off to grey out once it is done")
         page.get_by_text("knee: ETA", exact=False).first.wait_for()
         page.get_by_text("J_s and fuel against ETA").first.wait_for()
         _shot(page, artifacts / "console_tradeoff.png")

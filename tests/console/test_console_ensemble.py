@@ -152,8 +152,10 @@ def test_results_panel_redraws_from_several_threads_at_once(env, field, plan: Pl
         session.close()
 
 
-def test_the_ensemble_plans_under_the_lock_and_gives_way_to_a_replan(env, field, plan: Plan, monkeypatch) -> None:
-    """Whale draws share prepared geometries with planning: never beside a plan; a queued replan goes first."""
+def test_the_ensemble_plans_under_the_lock_and_gives_way_to_a_replan(
+    env, field, plan: Plan, monkeypatch
+) -> None:
+    """Whale draws share prepared geometries with planning: never beside a plan; a queued replan first."""
     import threading
 
     import mute_console.planning.ensemble as ensemble
@@ -186,7 +188,7 @@ def test_the_ensemble_plans_under_the_lock_and_gives_way_to_a_replan(env, field,
         assert started.wait(60.0)
         assert session.replanner.start(plan.scenario, reason="what-if")
         assert session.replanner.wait(60.0) and session.state.replan.state == "done"
-        wait_for(lambda: session.ensemble_for(session.state.plan) is not None, what="the ensemble after the replan")
+        wait_for(lambda: session.ensemble_for(session.state.plan) is not None, what="the ensemble after it")
         assert holders[0] == ENSEMBLE_HOLDER and holders[1] == REPLAN_HOLDER
         assert all(h == ENSEMBLE_HOLDER for h in holders[2:])
         wait_for(lambda: PLANNING.holder == "", what="the ensembles to let go of the lock")

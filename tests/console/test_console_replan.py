@@ -192,3 +192,24 @@ def test_a_replan_waiting_for_the_trade_off_says_so(env, field, plan: Plan) -> N
         PLANNING.release()
     assert replanner.wait(30.0)
     assert state.replan.state == "done" and PLANNING.holder == ""
+
+
+def test_the_trade_off_stops_when_cancelled(env, field, plan: Plan) -> None:
+    """Cancel trade-off: the computation stops at its next check, says so and lets go of the planning lock."""
+    from mute_console.console.replan import PLANNING
+    from mute_console.console.session import ConsoleSession
+    from mute_console.console.tradeoff_job import TradeoffJob
+
+    session = ConsoleSession(env=env, field=field)
+    try:
+        session.open_scenario(plan.scenario, plan=False)
+        session.state.set_plan(plan)
+        job = TradeoffJob(session)
+        assert not job.cancel()  # nothing runs yet
+        assert job.start(half_range_h=2.0, step_min=15.0)
+        assert job.cancel()
+        assert job.wait(60.0)
+        assert job.status.state == "cancelled" and job.result is None and PLANNING.holder == ""
+        assert [e.outcome for e in session.audit.entries() if e.action == "trade-off"] == ["cancelled"]
+    finally:
+        session.close()

@@ -55,6 +55,7 @@ from mute_console.console.access import Access  # noqa: E402
 from mute_console.console.replan import plan_with_progress  # noqa: E402
 from mute_console.console.session import ConsoleSession  # noqa: E402
 from mute_console.data.environment import load_environment  # noqa: E402
+from mute_console.errors import MuteError  # noqa: E402
 from mute_console.io.plan_cache import PlanCache  # noqa: E402
 from mute_console.paths import SCENARIOS_DIR  # noqa: E402
 from mute_console.scenario import load_scenario  # noqa: E402
@@ -480,30 +481,16 @@ def main() -> None:
     parser.add_argument("--out", default=None, help="write the JSON result here")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-
-    from scene.app import ConsoleApp
-
     rates = [float(r) for r in args.flood_rates.split(",") if r.strip()]
     if any(not (0 <= r <= 1e6) for r in rates):
         parser.error("--flood-rates: each rate must be 0 (unlimited) to 1e6 messages/s")
     health = Health()
     t0 = time.perf_counter()
-    env = load_environment()
-    scenario = load_scenario(args.scenario)
-    field = field_by_name(args.tl, scenario.environment.source_depth_m)
-    sc = scenario.model_copy(
-        update={"optimizer": scenario.optimizer.model_copy(update={"speed_optimizer": "dp"})}
-    )
-    cache = PlanCache()
-    plan = cache.get(sc, field)
-    if plan is None:
-        plan = plan_with_progress(sc, env, field)
-        cache.put(sc, field, plan)
-    session = ConsoleSession(env=env, field=field, plan_cache=cache, access=Access(TOKEN))
-    session.options.optimizer = "dp"
-    session.open_scenario(sc, plan=False)
-    session.state.set_plan(plan)
-    app = ConsoleApp(session, port=0)
+    try:
+        app, session, sc, plan, field = _set_up(args)
+    except MuteError as exc:  # e.g. BIT* found no route within its budget on a loaded machine
+        print(f"bench_console_load: cannot set up the console: {' '.join(str(exc).split())}", file=sys.stderr)
+        raise SystemExit(2) from None
     result: dict[str, Any] = {
         "command": " ".join(["bench/bench_console_load.py", *sys.argv[1:]]),
         "machine": {
@@ -551,6 +538,28 @@ def main() -> None:
         print(text)
         return
     _print_summary(result)
+
+
+def _set_up(args: argparse.Namespace) -> tuple[Any, ConsoleSession, Any, Any, Any]:
+    """The console on the scenario's DP plan (from the plan cache when it is there)."""
+    from scene.app import ConsoleApp
+
+    env = load_environment()
+    scenario = load_scenario(args.scenario)
+    field = field_by_name(args.tl, scenario.environment.source_depth_m)
+    sc = scenario.model_copy(
+        update={"optimizer": scenario.optimizer.model_copy(update={"speed_optimizer": "dp"})}
+    )
+    cache = PlanCache()
+    plan = cache.get(sc, field)
+    if plan is None:
+        plan = plan_with_progress(sc, env, field)
+        cache.put(sc, field, plan)
+    session = ConsoleSession(env=env, field=field, plan_cache=cache, access=Access(TOKEN))
+    session.options.optimizer = "dp"
+    session.open_scenario(sc, plan=False)
+    session.state.set_plan(plan)
+    return ConsoleApp(session, port=0), session, sc, plan, field
 
 
 def _print_summary(r: dict[str, Any]) -> None:

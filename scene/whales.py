@@ -20,6 +20,32 @@ from scene.noise import marker_colours
 
 WHALE_RADIUS_KM = 0.6
 TRAIL_RGB = (240, 240, 255)
+LABEL_MERGE_KM = 2.5
+"""Whales closer than this (km, in the horizontal) share one label, so labels do not overlap."""
+
+
+def label_groups(xy_km: NDArray[np.float64], merge_km: float = LABEL_MERGE_KM) -> list[list[int]]:
+    """Whales (indices) that share a label: chains of whales each within ``merge_km`` (km) of the next.
+
+    Groups are in the order of their first whale, and list their whales in input order."""
+    xy = np.asarray(xy_km, dtype=float).reshape(-1, 2)
+    n = len(xy)
+    parent = list(range(n))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    if n > 1:
+        d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+        for i, j in zip(*np.nonzero(np.triu(d <= merge_km, 1)), strict=True):
+            parent[root(int(i))] = root(int(j))
+    groups: dict[int, list[int]] = {}
+    for i in range(n):
+        groups.setdefault(root(i), []).append(i)
+    return sorted(groups.values(), key=lambda g: g[0])
 
 
 def whale_positions(whales: WhalesState, frame: SceneFrame, exaggeration: float) -> NDArray[np.float32]:
@@ -88,20 +114,8 @@ class WhalesLayer:
         for wid in list(self.labels):
             if wid not in whales.ids:
                 self.labels.pop(wid).remove()
-        for i, wid in enumerate(whales.ids if labels else ()):
-            level = level_text(float(whales.received_db[i]), 0)
-            text = f"{wid} {NO_PATH_TEXT}" if level == "-" else f"{wid} {level} dB"
-            p = (float(pos[i, 0]), float(pos[i, 1]), 0.5)
-            h = self.labels.get(wid)
-            if h is None:
-                self.labels[wid] = self.server.scene.add_label(
-                    f"/voyage/whales/label_{wid}", text, position=p, font_screen_scale=0.7,
-                    anchor="bottom-center",
-                )  # fmt: skip
-            else:
-                h.text = text
-                h.position = p
-                h.visible = True
+        if labels:
+            self._label(whales, pos)
         if trails is not None:
             segs = trail_segments(trails, self.frame)
             if len(segs):
@@ -109,6 +123,31 @@ class WhalesLayer:
                 self.trails.visible = True
             else:
                 self.trails.visible = False
+
+    def _label(self, whales: WhalesState, pos: NDArray[np.float32]) -> None:
+        """One label per group of close whales ("W3 124 dB · W4 123 dB"), on the group's first whale."""
+        texts = []
+        for i, wid in enumerate(whales.ids):
+            level = level_text(float(whales.received_db[i]), 0)
+            texts.append(f"{wid} {NO_PATH_TEXT}" if level == "-" else f"{wid} {level} dB")
+        for group in label_groups(pos[:, :2].astype(float)):
+            shown = whales.ids[group[0]]
+            text = " · ".join(texts[i] for i in group)
+            p = (float(pos[group[0], 0]), float(pos[group[0], 1]), 0.5)
+            h = self.labels.get(shown)
+            if h is None:
+                self.labels[shown] = self.server.scene.add_label(
+                    f"/voyage/whales/label_{shown}", text, position=p, font_screen_scale=0.7,
+                    anchor="bottom-center",
+                )  # fmt: skip
+            else:
+                h.text = text
+                h.position = p
+                h.visible = True
+            for i in group[1:]:
+                other = self.labels.get(whales.ids[i])
+                if other is not None:
+                    other.visible = False
 
     def set_range(self, vmin_db: float, vmax_db: float) -> None:
         """Colour the markers on a new scale (dB re 1 uPa), the overlay's."""

@@ -262,7 +262,8 @@ def test_no_path_is_a_dash_in_the_table_and_a_grey_marker(plan_page: Any, plan_a
     assert cells[1] == "-" and cells[2] == "-"
     assert "-207" not in page.content() and "-185" not in page.content()
     assert tuple(plan_app.scene.whales.markers.batched_colors[0]) == NO_PATH_RGB
-    assert plan_app.scene.whales.labels[whales.ids[0]].text.endswith("no path")
+    label = next(h for h in plan_app.scene.whales.labels.values() if h.visible and whales.ids[0] in h.text)
+    assert f"{whales.ids[0]} no path" in label.text
     plan_app.session.scrub(0.3 * plan_app.session.t_end_s + 60.0)
 
 

@@ -23,9 +23,10 @@ from mute_console.data.environment import load_environment
 from mute_console.outputs import write_text_atomic
 from mute_console.paths import PROJECT_ROOT, SCENARIOS_DIR
 from mute_console.planning.exposure import sample_voyage
+from mute_console.planning.fuel import FuelModel
 from mute_console.planning.plan import SUBSTEPS, scenario_exposure
 from mute_console.planning.speed.problem import Route
-from mute_console.planning.tradeoff import FuelModel, eta_tradeoff
+from mute_console.planning.tradeoff import eta_tradeoff
 from mute_console.scenario import load_scenario
 from mute_console.voyage import KN_M_S, Voyage
 
@@ -42,7 +43,7 @@ def main() -> None:
     sc = load_scenario(SCENARIOS_DIR / f"{args.scenario}.yaml")
     env = load_environment()
     field = field_by_name("auto", sc.environment.source_depth_m)
-    fuel = FuelModel.for_ship(sc.ship.je_class, sc.ship.length_m, sc.ship.draft_m)
+    fuel = FuelModel.for_scenario(sc)
     t = eta_tradeoff(sc, args.etas, env, field)
     rows: list[dict[str, Any]] = []
     for eta, plan in sorted(t.plans.items()):

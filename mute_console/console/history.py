@@ -4,9 +4,10 @@ Each replan builds its own synthetic baseline at the requested ETA, so the
 plan's own "delta vs baseline" moves when the ETA does. The history keeps
 the baseline of the first plan of a scenario as **the reference** and
 compares every plan with it: J_s and per-whale SEL (dB re 1 uPa^2 h), ETA
-(h), distance (NM), hours at the minimum speed (h) and the number of speed
-changes. It keeps the current and the previous plan, and any plan the
-operator pins. Opening another scenario starts a new history.
+(h), distance (NM), hours at the minimum speed (h), the number of speed
+changes and the fuel estimate (t, :mod:`mute_console.planning.fuel`). It
+keeps the current and the previous plan, and any plan the operator pins.
+Opening another scenario starts a new history.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 
 from mute_console.console.levels import level_text
 from mute_console.errors import MuteError
+from mute_console.planning.fuel import FuelModel
 from mute_console.planning.plan import Plan
 from mute_console.voyage import Voyage
 from mute_console.whales.ids import whale_id
@@ -38,9 +40,13 @@ class VoyageFigures:
     distance_nm: float
     hours_at_min_speed_h: float
     speed_changes: int
+    fuel_t: float
+    """Fuel estimate (t), comparable between voyages of one ship only."""
 
     @classmethod
-    def of(cls, voyage: Voyage, sel_db: Any, j_s_db: float, speed_min_kn: float) -> VoyageFigures:
+    def of(
+        cls, voyage: Voyage, sel_db: Any, j_s_db: float, speed_min_kn: float, fuel: FuelModel
+    ) -> VoyageFigures:
         v = np.asarray(voyage.speeds_kn, dtype=float)
         slow = v <= speed_min_kn + SPEED_STEP_KN
         return cls(
@@ -50,6 +56,7 @@ class VoyageFigures:
             distance_nm=float(voyage.tdt_nm),
             hours_at_min_speed_h=float(np.sum(voyage.leg_duration_s[slow]) / 3600.0),
             speed_changes=int(np.count_nonzero(np.abs(np.diff(v)) >= SPEED_STEP_KN)),
+            fuel_t=fuel.fuel_t(voyage),
         )
 
 
@@ -89,14 +96,15 @@ class PlanHistory:
                     self._records = [*(x for x in self._records if x is not r), r]
                     return r
             vmin = float(plan.scenario.ship.speed_min_kn)
+            fuel = FuelModel.for_scenario(plan.scenario)
             if self.reference is None:
                 self.reference = VoyageFigures.of(
-                    plan.baseline, plan.baseline_exposure.sel_db, plan.baseline_exposure.j_s_db, vmin
+                    plan.baseline, plan.baseline_exposure.sel_db, plan.baseline_exposure.j_s_db, vmin, fuel
                 )
                 self.reference_label = f"baseline, ETA {plan.baseline.eta_h:g} h"
             self._count += 1
             figures = VoyageFigures.of(
-                plan.optimal, plan.optimal_exposure.sel_db, plan.optimal_exposure.j_s_db, vmin
+                plan.optimal, plan.optimal_exposure.sel_db, plan.optimal_exposure.j_s_db, vmin, fuel
             )
             record = PlanRecord(self._count, plan, label, datetime.now(UTC), figures)
             self._records.append(record)
@@ -160,6 +168,7 @@ class PlanHistory:
             ("distance (NM)", [f"{f.distance_nm:.1f}" for f in cols]),
             ("hours at min speed (h)", [f"{f.hours_at_min_speed_h:.2f}" for f in cols]),
             ("speed changes", [str(f.speed_changes) for f in cols]),
+            ("fuel, estimate (t)", [f"{f.fuel_t:.1f}" for f in cols]),
         ]
         n_whales = max(len(f.sel_db) for f in cols)
         for w in range(n_whales):

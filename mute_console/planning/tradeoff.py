@@ -8,15 +8,8 @@ An ETA the ship cannot make within its speed bounds is reported infeasible
 with the reason; one whose baseline alone cannot be built or breaks the speed
 orders keeps its optimum and says why the baseline is infeasible (below).
 
-Fuel and CO2 (an estimate). Propulsion power follows the admiralty formula
-``P = D^(2/3) v^3 / C`` (kW; D displacement in t, v in kn, C the admiralty
-coefficient), so the fuel of a voyage is ``SFOC * sum_i P(v_i) t_i``, i.e.
-proportional to ``sum v^2 x distance``. Defaults, stated as class defaults and
-not the ship's data: D = 1.025 t/m^3 * Cb * L * (L / 6.5) * draught, with the block
-coefficient Cb by JE class (:data:`BLOCK_COEFFICIENT`); C = 500 t^(2/3) kn^3/kW
-(a usual value for cargo ships); SFOC 190 g/kWh (a slow-speed two-stroke on heavy
-fuel oil); CO2 3.114 t per t of fuel (the IMO carbon factor of HFO, MEPC.308(73)).
-Only the ratios between voyages of one ship are meaningful.
+Fuel and CO2: the estimate of :mod:`mute_console.planning.fuel` (only the
+ratios between voyages of one ship are meaningful).
 
 Knee (the Kneedle idea, Satopaa et al. 2011, "Finding a 'Kneedle' in a
 Haystack", ICDCS workshops): with ETA and optimal J_s of the feasible points
@@ -63,6 +56,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mute_console.errors import MuteError
+from mute_console.planning.fuel import CO2_PER_FUEL, FuelModel
 from mute_console.voyage import Voyage
 
 if TYPE_CHECKING:
@@ -73,59 +67,9 @@ if TYPE_CHECKING:
     from mute_console.scenario import Scenario
     from mute_console.whales.motion import WhaleTracks
 
-SEAWATER_T_M3 = 1.025
-BEAM_RATIO = 6.5
-"""L / B of the displacement default (-)."""
-ADMIRALTY_COEFFICIENT = 500.0
-"""C in P = D^(2/3) v^3 / C (t^(2/3) kn^3 / kW): a class default, not a sea-trial value."""
-SFOC_G_KWH = 190.0
-"""Specific fuel oil consumption (g/kWh)."""
-CO2_PER_FUEL = 3.114
-"""t CO2 per t of heavy fuel oil (IMO MEPC.308(73) carbon factor)."""
-BLOCK_COEFFICIENT: dict[str, float] = {
-    "container": 0.65,
-    "vehicle_carrier": 0.62,
-    "cruise": 0.65,
-    "passenger": 0.60,
-    "bulker": 0.82,
-    "tanker": 0.82,
-    "other": 0.70,
-}
-"""Cb by JE class (-); classes not listed: 0.55 (small craft, tugs, naval)."""
 MAX_POINTS = 200
 FLAT_DB = 0.5
 """A J_s range below this (dB) over the feasible ETAs is a flat curve: no knee."""
-
-
-@dataclass(frozen=True)
-class FuelModel:
-    """The admiralty-coefficient fuel estimate of one ship (see the module doc)."""
-
-    displacement_t: float
-    admiralty: float = ADMIRALTY_COEFFICIENT
-    sfoc_g_kwh: float = SFOC_G_KWH
-
-    @classmethod
-    def for_ship(cls, je_class: str, length_m: float, draft_m: float) -> FuelModel:
-        cb = BLOCK_COEFFICIENT.get(je_class, 0.55)
-        return cls(SEAWATER_T_M3 * cb * length_m * (length_m / BEAM_RATIO) * draft_m)
-
-    def power_kw(self, speed_kn: np.ndarray) -> np.ndarray:
-        return self.displacement_t ** (2.0 / 3.0) * np.asarray(speed_kn, float) ** 3 / self.admiralty
-
-    def fuel_t(self, voyage: Voyage) -> float:
-        """Fuel for the voyage (t): SFOC * sum P(v_i) * t_i."""
-        hours = np.diff(voyage.times_s) / 3600.0
-        return float(np.sum(self.power_kw(voyage.speeds_kn) * hours)) * self.sfoc_g_kwh * 1e-6
-
-    def describe(self) -> dict[str, Any]:
-        return {
-            "formula": "fuel = SFOC * sum_i D^(2/3) v_i^3 / C * t_i (admiralty coefficient; an estimate)",
-            "displacement_t": self.displacement_t,
-            "admiralty_coefficient": self.admiralty,
-            "sfoc_g_kwh": self.sfoc_g_kwh,
-            "co2_t_per_t_fuel": CO2_PER_FUEL,
-        }
 
 
 @dataclass(frozen=True)
@@ -327,7 +271,7 @@ def eta_tradeoff(
 
     env = env or load_environment()
     field = field or field_by_name("auto", scenario.environment.source_depth_m)
-    fuel = FuelModel.for_ship(scenario.ship.je_class, scenario.ship.length_m, scenario.ship.draft_m)
+    fuel = FuelModel.for_scenario(scenario)
     own = scenario.voyage.eta_h
     etas = sorted({round(float(e), 9) for e in etas_h} | {round(own, 9)})
 

@@ -72,6 +72,13 @@ def test_plan_history_keeps_one_reference_baseline(env, field, plan, make_scenar
     assert "plan 1 (previous)" in table and "plan 2 (current)" in table
     delta = other.optimal_exposure.j_s_db - plan.baseline_exposure.j_s_db
     assert f"{delta:+.2f}" in table  # against the first baseline, not the rebuilt one
+    from mute_console.planning.fuel import FuelModel
+
+    fuel = FuelModel.for_scenario(plan.scenario)
+    row = next(line for line in table.splitlines() if line.startswith("| fuel, estimate (t) |"))
+    cells = [c.strip() for c in row.strip("|").split("|")][1:]
+    want = [fuel.fuel_t(v) for v in (plan.baseline, plan.optimal, other.optimal)]
+    assert cells == [f"{f:.1f}" for f in want] and want[2] > want[1]  # an earlier ETA burns more
     h.pin(1)
     h.add(plan, "again")  # plan 1 is current again, still pinned
     h.add(other, "again")

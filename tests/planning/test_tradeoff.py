@@ -10,7 +10,8 @@ import yaml
 
 from mute_console.cli.main import main
 from mute_console.paths import SCENARIOS_DIR
-from mute_console.planning.tradeoff import FuelModel, TradeoffPoint, eta_grid, knee_point
+from mute_console.planning.fuel import FuelModel
+from mute_console.planning.tradeoff import TradeoffPoint, eta_grid, knee_point
 from mute_console.voyage import Voyage
 
 FIXED = SCENARIOS_DIR / "C1M1-fixed-route.yaml"

@@ -31,11 +31,10 @@ def population_energy(
     ``table`` (n_sample, window, n_whale): received power at the reference speed ``v_ref_kn`` (kn)
     (uPa^2) at the grid nodes of each sample's window; ``window_start`` (n_sample,): the window's
     first node; ``frac`` (K,): substep positions within a leg; ``cells_per_kn``: grid cells per
-    leg per kn; ``speed_exponent``: ``n`` of the speed scaling ``(v / v_ref_kn)^n``, compiled as
-    a constant (one compiled version per exponent); ``sample_dt_s``: dt / K (s). Sample distances
-    outside a window are clamped to it.
+    leg per kn; ``speed_exponent``: ``n`` of the speed scaling ``(v / v_ref_kn)^n`` (an ordinary
+    argument: one compiled version serves every exponent); ``sample_dt_s``: dt / K (s). Sample
+    distances outside a window are clamped to it.
     """
-    nb.literally(speed_exponent)
     pop, n_legs = speeds_kn.shape
     n_k = frac.size
     width = table.shape[1]

@@ -416,3 +416,15 @@ def test_scenario_settings_map_to_the_ga() -> None:
     s = ga_settings_for_scenario(scenario)
     assert (s.population, s.time_budget_s, s.seed) == (1000, 60.0, 0)
     assert s.max_generations == scenario.optimizer.max_generations
+
+
+def test_coarse_to_fine_reaches_the_fine_lattice_answer(problem: SpeedProblem) -> None:
+    """The coarse stage only changes where the fine majorise-minimise starts, not where it ends."""
+    fine_only = optimise_dp(problem, DPSettings(coarse_factor=1))
+    staged = optimise_dp(problem, DPSettings())
+    assert staged.info["coarse_passes"] >= 1 and fine_only.info["coarse_passes"] == 0
+    assert staged.info["passes"] - staged.info["coarse_passes"] <= fine_only.info["passes"]
+    assert staged.j_s_db == pytest.approx(fine_only.j_s_db, abs=0.01)
+    assert staged.info["converged"]
+    with pytest.raises(MuteError, match="coarse_factor"):
+        DPSettings(coarse_factor=0)

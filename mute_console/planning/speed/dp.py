@@ -42,6 +42,12 @@ count; no hold and no count: no mode). The lattice step defaults to
 ``DPSettings.constrained_speed_step_kn`` (0.25 kn) and the continuous polish,
 which would break the orders, is skipped.
 
+Coarse to fine (several whales, no operational limits): the majorise-minimise
+first converges on a lattice ``DPSettings.coarse_factor`` (3) times coarser in
+speed, then continues on the fine lattice from those speeds; each fine pass is
+still the exact fine-lattice optimum of its weights, and the loop stops by the
+same rule, so only the number of fine passes changes (``info["coarse_passes"]``).
+
 Progress and cancel: ``on_progress(iteration)`` is told each majorise-minimise
 pass (:class:`MMIteration`); ``cancelled()`` is asked before every leg of every
 backward pass, and when true the run stops within one leg's work and returns
@@ -95,10 +101,14 @@ class DPSettings:
     """Refine the lattice optimum continuously (:func:`~.local.polish_speeds`); reported separately."""
     constrained_speed_step_kn: float = 0.25
     """Lattice speed step under operational constraints (kn): the state is larger, so coarser."""
+    coarse_factor: int = 3
+    """Several whales, no operational limits: the majorise-minimise first converges on a lattice this
+    many times coarser (about factor^2 less work per pass), then continues on the fine lattice from
+    there (usually two fine passes instead of four to seven); 1: fine passes only."""
 
     def __post_init__(self) -> None:
-        if not self.speed_step_kn > 0 or self.max_iterations < 1:
-            raise MuteError("DP needs speed_step_kn > 0 and max_iterations >= 1")
+        if not self.speed_step_kn > 0 or self.max_iterations < 1 or self.coarse_factor < 1:
+            raise MuteError("DP needs speed_step_kn > 0, max_iterations >= 1 and coarse_factor >= 1")
 
 
 @dataclass(frozen=True)
@@ -639,6 +649,16 @@ def _mm(
     return best_x, history, reason
 
 
+def _coarse_lattice(problem: SpeedProblem, s: DPSettings) -> Lattice | None:
+    """The lattice of the coarse majorise-minimise stage, or None (factor 1, or it cannot reach)."""
+    if s.coarse_factor <= 1:
+        return None
+    try:
+        return make_lattice(problem, s.speed_step_kn * s.coarse_factor)
+    except MuteError:
+        return None
+
+
 def optimise_dp(
     problem: SpeedProblem,
     settings: DPSettings | None = None,
@@ -665,9 +685,21 @@ def optimise_dp(
     else:
         starts = ("constant", "uniform") if s.init == "best" else (s.init,)
     x0 = None if initial is None else np.asarray(initial, dtype=float)
+    coarse = _coarse_lattice(problem, s) if not constrained and problem.n_whales > 1 else None
     runs: list[tuple[NDArray[np.float64], list[MMIteration], str]] = []
+    coarse_passes = 0
     for start in starts:
-        runs.append(_mm(problem, lat, s, start, t0, x0, on_progress, cancelled))
+        if coarse is not None:
+            x_c, h_c, why = _mm(problem, coarse, s, start, t0, x0, on_progress, cancelled)
+            coarse_passes += len(h_c) - 1
+            if why == "cancelled":
+                runs.append((x_c, h_c, why))
+                break
+            x_f, h_f, why = _mm(problem, lat, s, "given", t0, x_c, on_progress, cancelled)
+            fine = [replace(h, iteration=len(h_c) - 1 + h.iteration) for h in h_f[1:]]
+            runs.append((x_f, [*h_c, *fine], why))  # one history: the coarse passes, then the fine
+        else:
+            runs.append(_mm(problem, lat, s, start, t0, x0, on_progress, cancelled))
         if runs[-1][2] == "cancelled":
             break
     starts = starts[: len(runs)]
@@ -682,6 +714,8 @@ def optimise_dp(
         "converged": reason in ("exact", "converged") and not stopped,
         "start": starts[best],
         "passes": sum(len(run[1]) - 1 for run in runs),
+        "coarse_passes": coarse_passes,
+        "coarse_speed_step_kn": coarse.speed_step_kn if coarse is not None else None,
         "cell_m": lat.cell_m,
         "n_cells": lat.n_cells,
         "speed_step_kn": lat.speed_step_kn,

@@ -27,6 +27,7 @@ from mute_console.planning.speed import (
     MMIteration,
     SpeedProblem,
     SpeedResult,
+    SpeedTablesCancelled,
     optimise_scenario_speeds,
     speed_problem_for_scenario,
 )
@@ -276,10 +277,14 @@ def plan_scenario(
     report(0.25, "building the speed tables")
     t = time.perf_counter()
     key = _problem_hash(route.waypoints_xy_m, samples.times_s)
-    problem = speed_problem_for_scenario(
-        scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=target, substeps=SUBSTEPS,
-        tables_from=_RECENT.pop(key, None),
-    )  # fmt: skip
+    try:
+        problem = speed_problem_for_scenario(
+            scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=target, substeps=SUBSTEPS,
+            tables_from=_RECENT.pop(key, None), cancelled=cancelled,
+            on_progress=lambda f: report(0.25 + 0.2 * f, f"building the speed tables: {100 * f:.0f} %"),
+        )  # fmt: skip
+    except SpeedTablesCancelled:
+        raise PlanCancelled("replan cancelled") from None
     _RECENT[key] = problem  # most recent last
     while len(_RECENT) > RECENT_PROBLEMS:
         _RECENT.pop(next(iter(_RECENT)))

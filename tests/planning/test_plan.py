@@ -69,3 +69,25 @@ def test_report_table_row(capsys: pytest.CaptureFixture[str]) -> None:
     assert row["paper"]["delta_j_s_db"] == -6.47
     assert row["delta_j_s_db"] == pytest.approx(row["optimal"]["j_s_db"] - row["baseline"]["j_s_db"])
     assert main(["report", "--cases", "C9"]) == 2
+
+
+def test_cancel_while_the_speed_tables_build_stops_at_the_next_chunk() -> None:
+    """The table build reports its progress by chunk and stops at the first chunk after a cancel."""
+    from mute_console.acoustics.tl_field import AnalyticField
+    from mute_console.planning.plan import PlanCancelled
+
+    scenario = load_scenario(SCENARIOS_DIR / "C1M1-fixed-route.yaml")
+    field = AnalyticField(source_depth_m=scenario.environment.source_depth_m)
+    seen: list[str] = []
+
+    def progress(_f: float, message: str) -> None:
+        seen.append(message)
+
+    def cancelled() -> bool:  # true from the first chunk of the tables on
+        return any(m.startswith("building the speed tables:") for m in seen)
+
+    with pytest.raises(PlanCancelled):
+        plan_scenario(scenario, field=field, optimizer="dp", on_progress=progress, cancelled=cancelled)
+    chunks = [m for m in seen if m.startswith("building the speed tables:")]
+    assert chunks == ["building the speed tables: 0 %"]
+    assert not any(m.startswith(("optimising", "DP pass")) for m in seen)

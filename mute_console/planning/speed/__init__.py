@@ -25,7 +25,7 @@ from mute_console.planning.speed.planner import (
     optimise_speeds,
     speed_problem_for_scenario,
 )
-from mute_console.planning.speed.problem import Route, SpeedProblem, project_speeds
+from mute_console.planning.speed.problem import Route, SpeedProblem, SpeedTablesCancelled, project_speeds
 from mute_console.planning.speed.receding import (
     RecedingHorizonResult,
     VoyageState,
@@ -66,6 +66,7 @@ __all__ = [
     "Route",
     "SpeedProblem",
     "SpeedResult",
+    "SpeedTablesCancelled",
     "StaticWhales",
     "VoyageState",
     "WhaleSource",

@@ -72,13 +72,16 @@ def speed_problem_for_scenario(
     substeps: int = 10,
     grid_step_m: float = DEFAULT_GRID_STEP_M,
     tables_from: SpeedProblem | None = None,
+    cancelled: Callable[[], bool] | None = None,
+    on_progress: Callable[[float], None] | None = None,
 ) -> SpeedProblem:
     """The speed problem of ``scenario`` along ``route_xy_m`` (default: the baseline lane track).
 
     Whales default to :func:`whales_for_scenario` at the exposure sample
     times (the same times as the baseline voyage's, since legs have fixed
     durations); the field defaults to :class:`AnalyticField` at the
-    scenario's source depth. ``tables_from``: see :class:`SpeedProblem`.
+    scenario's source depth. ``tables_from``, ``cancelled``, ``on_progress``: see
+    :class:`SpeedProblem`.
     """
     from mute_console.planning.baseline import scenario_track_xy
 
@@ -96,7 +99,8 @@ def speed_problem_for_scenario(
         ship.je_class, ship.length_m, whales, field,
         weighting=scenario.environment.weighting, substeps=substeps,
         distance_tolerance_m=scenario.voyage.distance_tolerance_m, grid_step_m=grid_step_m,
-        tables_from=tables_from, constraints=scenario.speed_constraints(),
+        tables_from=tables_from, constraints=scenario.speed_constraints(), cancelled=cancelled,
+        on_progress=on_progress,
     )  # fmt: skip
 
 

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,6 +98,10 @@ def required_mean_speed_kn(
             f"{speed_min_kn:g}-{speed_max_kn:g} kn"
         )
     return needed_kn
+
+
+class SpeedTablesCancelled(Exception):
+    """Raised while the speed tables build, when the problem's ``cancelled()`` turns true."""
 
 
 @dataclass(frozen=True)
@@ -203,7 +208,9 @@ class SpeedProblem:
     ``tables_from`` (a problem over the same route, whales, field, ship, sample
     times and grid: see :meth:`table_key`), sliced from its tables where they cover
     this problem's windows (a change of speed bounds within the old ones); the
-    sliced values are the same numbers.
+    sliced values are the same numbers. While the tables build, ``on_progress(fraction)``
+    is told before each chunk of pairs and ``cancelled()`` is asked (true raises
+    :class:`SpeedTablesCancelled`).
     """
 
     def __init__(
@@ -227,8 +234,12 @@ class SpeedProblem:
         tables_from: SpeedProblem | None = None,
         source_model: str = DEFAULT_MODEL,
         constraints: SpeedConstraints | None = None,
+        cancelled: Callable[[], bool] | None = None,
+        on_progress: Callable[[float], None] | None = None,
     ) -> None:
         t_build = time.perf_counter()
+        self._cancelled = cancelled
+        self._on_progress = on_progress
         if n_legs < 1 or substeps < 1:
             raise MuteError("n_legs and substeps must be >= 1")
         if not 0 < speed_min_kn < speed_max_kn:
@@ -355,6 +366,10 @@ class SpeedProblem:
         power = np.empty((self.n_whales, m, width))
         rows = max(1, self.chunk_pairs // max(1, width * self.n_whales))
         for a in range(0, m, rows):
+            if self._cancelled is not None and self._cancelled():
+                raise SpeedTablesCancelled("speed tables cancelled")
+            if self._on_progress is not None:
+                self._on_progress(a / m)
             b = min(m, a + rows)
             power[:, a:b] = received_power(
                 self.field, ship_xy[None, a:b], wxy[:, a:b, None, :], wz[:, a:b, None], lin

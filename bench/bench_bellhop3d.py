@@ -83,7 +83,8 @@ def main() -> None:
         report["positions"].append(res)
         print(json.dumps(res, indent=1))
         out.with_suffix(".json").write_text(json.dumps(report, indent=1))
-        np.savez_compressed(out.with_suffix(".npz"), **arrays)
+        # allow_pickle spelled out (numpy's default) so that mypy maps **arrays to the arrays only
+        np.savez_compressed(out.with_suffix(".npz"), allow_pickle=True, **arrays)
     if not args.no_whale:
         from mute_console.acoustics.source_levels.jomopans_echo import band_levels_db
         from mute_console.planning.baseline import baseline_voyage
@@ -113,7 +114,7 @@ def main() -> None:
         report["m1_whale"] = whale
         print(json.dumps(whale, indent=1))
     out.with_suffix(".json").write_text(json.dumps(report, indent=1))
-    np.savez_compressed(out.with_suffix(".npz"), **arrays)
+    np.savez_compressed(out.with_suffix(".npz"), allow_pickle=True, **arrays)
 
 
 if __name__ == "__main__":

@@ -101,26 +101,27 @@ def bench_scrub(session: ConsoleSession, app: Any, plan: Any, n: int) -> dict[st
         t0 = time.perf_counter()
         app.scene.noise.draw_now(ship)
         overlay.append(time.perf_counter() - t0)
-    out = {
+    base_ms, core_ms, console_ms = _ms(base), _ms(core), _ms(console)
+    b = base_ms["median_ms"]
+    return {
         "steps": n,
-        "playback_at": _ms(base),
-        "session_headless": _ms(core),
-        "console_scrub": _ms(console),
+        "playback_at": base_ms,
+        "session_headless": core_ms,
+        "console_scrub": console_ms,
         "noise_overlay_map": _ms(overlay),
+        "ratio_console_vs_playback": console_ms["median_ms"] / b,
+        "ratio_headless_vs_playback": core_ms["median_ms"] / b,
+        "goal_50ms_met": console_ms["p95_ms"] <= 50.0,
     }
-    b = out["playback_at"]["median_ms"]
-    out["ratio_console_vs_playback"] = out["console_scrub"]["median_ms"] / b
-    out["ratio_headless_vs_playback"] = out["session_headless"]["median_ms"] / b
-    out["goal_50ms_met"] = out["console_scrub"]["p95_ms"] <= 50.0
-    return out
 
 
 def _received_bytes(url: str, idle_s: float = 2.0, timeout_s: float = 120.0) -> tuple[int, int, Any]:
     """Connect like a browser tab; count bytes and messages until the server is quiet for ``idle_s``."""
     import viser
     from websockets.sync.client import connect
+    from websockets.typing import Subprotocol
 
-    ws = connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None)
+    ws = connect(url, subprotocols=[Subprotocol(f"viser-v{viser.__version__}")], max_size=None)
     total = frames = 0
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -252,6 +253,8 @@ def bench_browser(app: Any, moves: int = 60, screenshot: str | None = None) -> d
         ).first
         slider.scroll_into_view_if_needed()
         box = slider.bounding_box()
+        if box is None:
+            raise RuntimeError("the time slider is not visible: it has no bounding box")
         y = box["y"] + box["height"] / 2
         session.scrub(0.0)
         page.wait_for_timeout(1000)
@@ -377,7 +380,8 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     if args.figure:
-        figure(*args.figure, args.out)
+        before, after = args.figure
+        figure(before, after, args.out)
         print(f"wrote {args.out}")
         return
 

@@ -40,7 +40,7 @@ import threading
 import time
 import traceback
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -133,6 +133,18 @@ class Health:
 
 
 # ---------------------------------------------------------------------------------------------- soak
+class VoyageEnd(TypedDict):
+    """The soak at the end of one voyage: totals (simulated h, wall s), RSS (MB), threads."""
+
+    voyage: int
+    sim_h_total: float
+    steps: int
+    wall_s: float
+    rss_mb: float
+    threads: int
+    steps_per_s: float | None
+
+
 def soak(app: Any, plan: Any, hours: float, sample_s: float) -> dict[str, Any]:
     """Voyage after voyage at full speed until ``hours`` simulated; RSS and threads sampled."""
     from mute_console.console.live import LiveTwin
@@ -141,7 +153,7 @@ def soak(app: Any, plan: Any, hours: float, sample_s: float) -> dict[str, Any]:
     tab = WsTab(app.url)
     tab.find("Time (h)")
     samples: list[dict[str, float]] = []
-    voyages: list[dict[str, float]] = []
+    voyages: list[VoyageEnd] = []
     done_h = 0.0
     t0 = time.monotonic()
     try:
@@ -251,7 +263,11 @@ def hammer(app: Any, minutes: float) -> dict[str, Any]:
         tab.update("Operator token", TOKEN)
         time.sleep(0.2)
         tab.click("Sign in")
-        tab.wait(lambda t=tab: not t.find("Replan").disabled, what="operator")
+
+        def signed_in(t: WsTab = tab) -> bool:
+            return not t.find("Replan").disabled
+
+        tab.wait(signed_in, what="operator")
     counts = [dict.fromkeys(("keystroke_fields", "planner_switches", "replans", "cancels"), 0) for _ in tabs]
     stop = threading.Event()
     workers = [threading.Thread(target=hammer_tab, args=(tab, minutes * 60.0, 11 + i, counts[i], stop),
@@ -375,10 +391,14 @@ def scrub_round_trips(viewer: WsTab, session: Any, n: int, pause_s: float, seed:
         while value == previous or f"{value:.2f}" in seen:
             value = round(rng.uniform(0.05, end_h - 0.05), 2)
         previous = value
+
+        def shown(v: float = value) -> bool:
+            return f"{v:.2f}" in seen
+
         sent = time.monotonic()
         viewer.send("GuiUpdateMessage", uuid=line.uuid, updates={"value": value})
         try:
-            viewer.wait(lambda v=value: f"{v:.2f}" in seen, timeout_s=30.0, what="the ship line")
+            viewer.wait(shown, timeout_s=30.0, what="the ship line")
             out.append(seen[f"{value:.2f}"] - sent)
         except AssertionError:
             out.append(30.0)

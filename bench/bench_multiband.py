@@ -36,6 +36,9 @@ import platform
 import resource
 import time
 from collections.abc import Callable, Iterator
+from functools import partial
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -124,9 +127,12 @@ def _diff_stats(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[float, 
 def _bellhop_env_frequency(frequency_hz: float) -> Iterator[None]:
     """Make BellhopModel write ``frequency_hz`` in every .env (sets the beams' minimum width only)."""
     original = bellhop_module.write_bellhop_files
+    forced_hz = frequency_hz
 
-    def patched(directory, stem, env, _frequency, *args, **kwargs):  # type: ignore[no-untyped-def]
-        return original(directory, stem, env, frequency_hz, *args, **kwargs)
+    def patched(
+        directory: Path, stem: str, env: RadialEnvironment, frequency_hz: float, *args: Any, **kwargs: Any
+    ) -> Path:
+        return original(directory, stem, env, forced_hz, *args, **kwargs)  # frequency_hz: ignored
 
     bellhop_module.write_bellhop_files = patched
     try:
@@ -214,7 +220,7 @@ def beam_study(bands: BandSet, radials: dict[str, RadialEnvironment], beam_count
         _, _, ref = _timed(lambda: run(16000, "B"))
         for n in beam_counts:
             for kind in ("B", "G"):
-                _, c, tl = _timed(lambda n=n, kind=kind: run(n, kind))
+                _, c, tl = _timed(partial(run, n, kind))
                 med, p95, mean = _diff_stats(tl, ref)
                 mean_far = _diff_stats(tl[..., far], ref[..., far])[2]
                 row = f"{name:>14} {n:6d} {kind:>5} {c:6.2f} | {med:6.2f} {p95:5.2f} {mean:+6.2f}"
@@ -227,17 +233,15 @@ def step_and_grid_study(bands: BandSet, radials: dict[str, RadialEnvironment], b
     print(f"{'radial':>14} {'step m':>7} {'CPU s':>6} | {'median':>6} {'p95':>5}")
     for name, env in radials.items():
         r = _ranges(env.max_range_m)
-        _, c0, base = _timed(
-            lambda env=env, r=r: radial_band_tl(
-                BellhopMultiBandModel(beams=beams), env, r, DEPTHS, bands=bands
-            )
-        )
+
+        def auto_step(env: RadialEnvironment = env, r: NDArray[np.float64] = r) -> NDArray[np.float64]:
+            return radial_band_tl(BellhopMultiBandModel(beams=beams), env, r, DEPTHS, bands=bands)
+
+        _, c0, base = _timed(auto_step)
         print(f"{name:>14} {'auto':>7} {c0:6.2f} |")
         for step in (50.0, 100.0, 200.0):
             model = BellhopMultiBandModel(beams=beams, step_m=step)
-            _, c, tl = _timed(
-                lambda model=model, env=env, r=r: radial_band_tl(model, env, r, DEPTHS, bands=bands)
-            )
+            _, c, tl = _timed(partial(radial_band_tl, model, env, r, DEPTHS, bands=bands))
             med, p95, _ = _diff_stats(tl, base)
             print(f"{name:>14} {step:7g} {c:6.2f} | {med:6.3f} {p95:5.3f}")
     env = sloping_ridge(50_000.0)
@@ -245,7 +249,7 @@ def step_and_grid_study(bands: BandSet, radials: dict[str, RadialEnvironment], b
     for dr, dz in ((100.0, 5.0), (200.0, 5.0), (100.0, 10.0), (200.0, 10.0)):
         rr, zz = _ranges(env.max_range_m, dr), np.arange(0.0, 100.1, dz)
         model = BellhopMultiBandModel(beams=beams, step_m=50.0)
-        _, c, _ = _timed(lambda rr=rr, zz=zz, model=model: radial_band_tl(model, env, rr, zz, bands=bands))
+        _, c, _ = _timed(partial(radial_band_tl, model, env, rr, zz, bands=bands))
         print(f"  {dr:g} m x {dz:g} m ({rr.size} x {zz.size} receivers): {c:.2f}")
 
 
@@ -261,7 +265,7 @@ def precompute_cost(max_ranges_km: tuple[float, ...]) -> None:
         z = np.arange(0.0, 100.0 + 1e-9, PRECOMPUTE_DEPTH_STEP_M)
         options = precompute_options(env.max_range_m)
         model = BellhopMultiBandModel(**options)
-        t, c, _ = _timed(lambda model=model, env=env, r=r, z=z: radial_band_tl(model, env, r, z), repeat=2)
+        t, c, _ = _timed(partial(radial_band_tl, model, env, r, z), repeat=2)
         print(
             f"  {r_km:5g} km, {options}, {r.size} x {z.size} receivers: {t:.2f} s wall, "
             f"{c:.2f} s CPU per radial ({model.last_run_count} Bellhop runs)"

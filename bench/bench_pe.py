@@ -18,14 +18,21 @@ import argparse
 import json
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from mute_console.acoustics.propagation import band_transmission_loss, get_model
+from mute_console.acoustics.propagation import (
+    RadialEnvironment,
+    RamPEModel,
+    band_transmission_loss,
+    get_model,
+)
 from mute_console.acoustics.reference_check import RECEIVER_DEPTHS_M, WAVEGUIDES, run_case
 from mute_console.acoustics.tl_table.geometry import radials_for_source, source_positions, ssp_arrays
 from mute_console.acoustics.tl_table.settings import DEFAULT_TL_SETTINGS, bands_from_nominal
-from mute_console.data.environment import load_environment
+from mute_console.data.environment import Environment, load_environment
 
 BELLHOP_NEXT = DEFAULT_TL_SETTINGS.with_changes(
     depths_m=(1.0, 2.0, 4.0, 8.0, 12.0, 20.0, 30.0, 50.0, 75.0, 100.0),
@@ -53,7 +60,9 @@ def _abs_stats(d: np.ndarray) -> dict[str, float | int]:
     }
 
 
-def flat_comparison(env, bands_hz: list[float], pe_frequencies: int, names: list[str] | None = None) -> dict:
+def flat_comparison(
+    env: Environment, bands_hz: list[float], pe_frequencies: int, names: list[str] | None = None
+) -> dict[str, Any]:
     ssp_z, ssp_c = ssp_arrays(env, DEFAULT_TL_SETTINGS)
     bands = bands_from_nominal(bands_hz)
     pe_settings = DEFAULT_TL_SETTINGS.with_changes(
@@ -74,7 +83,7 @@ def flat_comparison(env, bands_hz: list[float], pe_frequencies: int, names: list
             for iz, z in enumerate(res.depths_m):
                 per_depth[name].setdefault(f"{z:g} m", []).append(diff[:, iz, :].ravel())
         print(f"flat {guide.name} done", flush=True)
-    out: dict = {
+    out: dict[str, Any] = {
         "waveguides": [g.name for g in guides],
         "bands_hz": bands_hz,
         "pe_frequencies_per_band": pe_frequencies,
@@ -93,13 +102,15 @@ def flat_comparison(env, bands_hz: list[float], pe_frequencies: int, names: list
     return out
 
 
-def haro_radial(env, bands_hz: list[float], pe_frequencies: int, figure: Path) -> dict:
+def haro_radial(env: Environment, bands_hz: list[float], pe_frequencies: int, figure: Path) -> dict[str, Any]:
     settings = BELLHOP_NEXT.with_changes(radius_km=30.0)
     sources = source_positions(env, settings)
     src = min(sources, key=lambda s: abs(s.along_track_m - 115_000.0))
     radials = radials_for_source(env, settings, src)
     radial = max((r for r in radials if r.env is not None), key=lambda r: r.end_m)
     renv = radial.env
+    if renv is None:  # chosen among the radials with an environment
+        raise RuntimeError(f"radial at bearing {radial.bearing_deg:g} deg has no environment")
     ranges = settings.ranges_m()
     ranges = ranges[ranges <= renv.max_range_m]
     depths = np.asarray(settings.depths_m)
@@ -110,6 +121,8 @@ def haro_radial(env, bands_hz: list[float], pe_frequencies: int, figure: Path) -
     idx = [int(np.argmin(np.abs(settings.bands.nominal_hz - f))) for f in bands_hz]
     tl_b = tl_b_all[idx]
     pe = get_model("ram-pe", frequencies_per_band=pe_frequencies)
+    if not isinstance(pe, RamPEModel):  # last_cpu_s below is RamPEModel's
+        raise TypeError(f"model 'ram-pe' is {type(pe).__name__}, expected RamPEModel")
     pe.transmission_loss(renv, [50.0], ranges[:3], depths[:2], volume_absorption=False)  # compile once
     tl_p = np.empty_like(tl_b)
     pe_cpu: list[float] = []
@@ -141,7 +154,16 @@ def haro_radial(env, bands_hz: list[float], pe_frequencies: int, figure: Path) -
     return out
 
 
-def _figure(path: Path, renv, ranges, depths, bands_hz, tl_b, tl_p, meta) -> None:
+def _figure(
+    path: Path,
+    renv: RadialEnvironment,
+    ranges: NDArray[np.float64],
+    depths: NDArray[np.float64],
+    bands_hz: list[float],
+    tl_b: NDArray[np.float64],
+    tl_p: NDArray[np.float64],
+    meta: dict[str, Any],
+) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -190,7 +212,7 @@ def main() -> None:
     ap.add_argument("--out", default="docs/results/pe_compare.json")
     args = ap.parse_args()
     env = load_environment()
-    report: dict = {"receiver_depths_m": list(RECEIVER_DEPTHS_M)}
+    report: dict[str, Any] = {"receiver_depths_m": list(RECEIVER_DEPTHS_M)}
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if not args.skip_haro:

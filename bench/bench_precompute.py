@@ -117,7 +117,7 @@ def budget(sample: int, cores: int, options: dict[str, Any] | None) -> None:
     pool = [r for rads in _geometry(env, probe) for r in rads if r.env is not None]
     lengths = np.array([r.end_m for r in pool]) / 1000.0
     order = np.argsort(lengths)
-    picks = [pool[order[q]] for q in np.unique(np.linspace(0, len(pool) - 1, sample).astype(int))]
+    picks = [pool[int(order[q])] for q in np.unique(np.linspace(0, len(pool) - 1, sample).astype(int))]
     ranges, depths = base.ranges_m(), np.asarray(base.depths_m)
     print(
         f"model {base.model} {base.model_options_dict or '(default options)'}; {len(base.bands)} bands, "
@@ -126,8 +126,10 @@ def budget(sample: int, cores: int, options: dict[str, Any] | None) -> None:
     )
     L, cpu, wall, wet, codes = [], [], [], [], []
     for r in picks:
+        if r.env is None:  # the pool holds wet radials only
+            raise RuntimeError(f"radial at bearing {r.bearing_deg:g} deg has no environment")
         c0, w0 = _cpu_s(), time.perf_counter()
-        tl = band_transmission_loss(model, r.env, base.bands, ranges, depths, mode=base.mode)  # type: ignore[arg-type]
+        tl = band_transmission_loss(model, r.env, base.bands, ranges, depths, mode=base.mode)
         cpu.append(_cpu_s() - c0)
         wall.append(time.perf_counter() - w0)
         L.append(r.end_m / 1000.0)

@@ -125,9 +125,11 @@ def main() -> None:
         f"{'mean d >35km':>12}"
     )
     for n in (1000, 2000, beams, 8000):
-        t, tl = _timed(
-            lambda n=n: band_transmission_loss(BellhopModel(beams=n), env, _band(1000.0), RANGES, DEPTHS), 1
-        )
+
+        def with_beams(n: int = n) -> NDArray[np.float64]:
+            return band_transmission_loss(BellhopModel(beams=n), env, _band(1000.0), RANGES, DEPTHS)
+
+        t, tl = _timed(with_beams, 1)
         med, p95, mean = _stats(tl, ref)
         _, _, mean_far = _stats(tl[..., far], ref[..., far])
         print(f"{n:6d} {t:6.2f} {base_s / t:6.2f} {med:9.3f} {p95:7.3f} {mean:7.3f} {mean_far:12.3f}")

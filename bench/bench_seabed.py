@@ -21,7 +21,7 @@ import numpy as np
 
 from mute_console.acoustics.bands import power_sum_db
 from mute_console.acoustics.propagation import band_transmission_loss, get_model
-from mute_console.acoustics.source_levels import Ship
+from mute_console.acoustics.source_levels import M_PER_FT, Ship
 from mute_console.acoustics.source_levels import get_model as get_source_model
 from mute_console.acoustics.tl_table.geometry import SourcePosition, radials_for_source
 from mute_console.data.environment import load_environment, point_xy
@@ -44,7 +44,7 @@ def main() -> None:
     x, y = point_xy(SHIP_LAT, SHIP_LON)
     depth = float(env.grid.depth_xy(np.array([x]), np.array([y]))[0])
     source = SourcePosition(0, x, y, SHIP_LAT, SHIP_LON, 0.0, 0.0, 0.0, depth)
-    ship = Ship(ship_class="other", speed_kn=12.7, length_ft=684.97)
+    ship = Ship(ship_class="other", speed_kn=12.7, length_m=684.97 * M_PER_FT)  # 684.97 ft
     bands = NEXT.bands
     sl = get_source_model("jomopans-echo").band_levels_db(ship, bands)
     model = get_model(NEXT.model, **OPTIONS)

@@ -29,6 +29,8 @@ import json
 import os
 import platform
 import time
+from collections.abc import Callable
+from typing import TypedDict
 
 import numpy as np
 
@@ -64,7 +66,7 @@ def synthetic_problem(grid_step_m: float = 50.0, n_legs: int = 100) -> SpeedProb
     )  # fmt: skip
 
 
-def _rate(fn, n_individuals: int, min_time_s: float = 2.0) -> float:
+def _rate(fn: Callable[[], object], n_individuals: int, min_time_s: float = 2.0) -> float:
     """Evaluations per second of ``fn`` (which evaluates ``n_individuals``), repeated for ``min_time_s``."""
     fn()
     calls, t0 = 0, time.perf_counter()
@@ -121,7 +123,42 @@ def bench_objective(problem: SpeedProblem, population: int, naive_sample: int) -
     }
 
 
-def bench_ga_dp(problem: SpeedProblem, ga: GASettings, dp: DPSettings) -> dict[str, object]:
+class DPReport(TypedDict):
+    """The DP's part of :func:`bench_ga_dp` (dB re 1 uPa^2 h, s)."""
+
+    j_s_db: float
+    j_s_lattice_db: float
+    j_s_recomputed_db: float
+    mm_iterations: int
+    mm_history_db: list[float]
+    lattice: dict[str, float]
+    timings_s: dict[str, float]
+
+
+class GAReport(TypedDict):
+    """The GA's part of :func:`bench_ga_dp` (dB re 1 uPa^2 h, s)."""
+
+    j_s_db: float
+    j_s_recomputed_db: float
+    generations: int
+    evaluations: int
+    termination: str
+    timings_s: dict[str, float]
+
+
+class GaDpReport(TypedDict):
+    """GA against DP on the benchmark case (dB re 1 uPa^2 h)."""
+
+    constant_j_s_db: float
+    dp: DPReport
+    ga: GAReport
+    gap_ga_minus_dp_db: float
+    gap_ga_minus_dp_lattice_db: float
+    dp_gain_vs_constant_db: float
+    ga_gain_vs_constant_db: float
+
+
+def bench_ga_dp(problem: SpeedProblem, ga: GASettings, dp: DPSettings) -> GaDpReport:
     const = constant_speed_result(problem)
     dp_res = optimise_dp(problem, dp)
     ga_res = optimise_ga(problem, ga)
@@ -172,14 +209,12 @@ def main() -> None:
         "problem": problem.describe(),
         "table_build_s": build,
         "table_pairs": problem.table.n_pairs,
-        "objective": bench_objective(problem, 1000, naive_sample=10 if args.quick else 20),
     }
-    out["ga_vs_dp"] = bench_ga_dp(problem, ga, DPSettings())
+    out["objective"] = o = bench_objective(problem, 1000, naive_sample=10 if args.quick else 20)
+    out["ga_vs_dp"] = r = bench_ga_dp(problem, ga, DPSettings())
     if args.json:
         print(json.dumps(out, indent=2, default=float))
         return
-    o = out["objective"]
-    r = out["ga_vs_dp"]
     print(f"speed problem: {out['problem']}; tables built in {build:.1f} s ({problem.table.n_pairs} pairs)")
     print(f"machine: {out['machine']}")
     print(

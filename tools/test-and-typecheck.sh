@@ -9,7 +9,7 @@ mkdir -p .mypy_cache
 report=.mypy_cache/make-test-report.txt
 "$PY" -m mypy >"$report" 2>&1 &
 mypy_pid=$!
-"$PY" -m pytest -q "$@"
+"$PY" -m pytest -q --durations=15 "$@"
 tests=$?
 wait "$mypy_pid"
 types=$?

@@ -318,11 +318,10 @@ def test_two_tabs_the_trade_off_and_speed_orders_are_operator_only(
         operator.wait(lambda: not operator.find("Plan this ETA").disabled, what="Plan this ETA enabled")
         assert viewer.find("Plan this ETA").disabled and viewer.find(CURVE_ETA).disabled
         shown = app.panels["results"].tradeoff["eta"].value  # the knee, or the first ETA
-        pick = next(
-            f"{p.eta_h:g}"
-            for p in job.result.feasible()
-            if abs(p.eta_h - plan.optimal.eta_h) > 0.2 and f"{p.eta_h:g}" != shown
-        )
+        pick = next(  # one the dropdown offers: feasible ETAs with a plan (a baseline) to show
+            o for o in app.panels["results"].tradeoff["eta"].options
+            if abs(float(o) - plan.optimal.eta_h) > 0.2 and o != shown
+        )  # fmt: skip
         viewer.update(CURVE_ETA, pick)  # a crafted viewer again
         viewer.click("Plan this ETA")
         _refused(viewer, 3)
@@ -333,7 +332,10 @@ def test_two_tabs_the_trade_off_and_speed_orders_are_operator_only(
         operator.update(CURVE_ETA, pick)
         time.sleep(0.3)
         operator.click("Plan this ETA")
-        operator.wait(lambda: state.plan is not plan, timeout_s=900.0, what="the plan at the picked ETA")
+        try:
+            operator.wait(lambda: state.plan is not plan, timeout_s=900.0, what="the plan at the picked ETA")
+        except AssertionError as exc:  # say what the operator's tab was told
+            raise AssertionError(f"{exc}; picked {pick!r}, notices {operator.notifications[-2:]!r}") from None
         assert state.plan.optimal.eta_h == pytest.approx(float(pick))
         assert state.constraints.eta_h == float(pick)
 

@@ -8,7 +8,9 @@ taking the parsed ``argparse.Namespace`` and returning an exit code).
 a :class:`~mute_console.errors.MuteError`, an OS error (full or read-only
 disk) or a usage error is one ``error:`` line on stderr and exit code 2;
 SIGINT and SIGTERM end the command through its ``finally`` blocks (outputs
-closed and labelled partial) with one line and exit 130 / 143; a reader that
+closed and labelled partial) with one line and exit 130 / 143, also while the
+command modules still load (once the command has returned, the console script
+ignores them: its result is complete); a reader that
 closes the pipe early (``| head``) ends it quietly. Python warnings raised on
 the way are printed one line each after a successful run and dropped when
 the command fails (the error line says what went wrong).
@@ -21,6 +23,7 @@ import importlib
 import os
 import signal
 import sys
+import threading
 import warnings
 from collections.abc import Sequence
 
@@ -145,18 +148,23 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # usage error (one line printed, code 2), --help or --version (0)
-        return exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 2
     restore = None
-    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:  # first: a signal while starting is clean too
         try:
             restore = signal.signal(signal.SIGTERM, _on_sigterm)
         except ValueError:  # not the main thread
             restore = None
     try:
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit as exc:  # usage error (one line printed, code 2), --help or --version (0)
+            return exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 2
+        except Terminated as exc:  # while the command modules load: nothing started, nothing written
+            print(f"terminated ({exc})", file=sys.stderr)
+            return 143
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            return 130
         with warnings.catch_warnings(record=True) as caught:
             code = _run(args)
         if code == 0:
@@ -168,7 +176,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                     print(f"warning: {line}", file=sys.stderr)
         return code
     finally:
-        if restore is not None:
+        if argv is None and threading.current_thread() is threading.main_thread():
+            # the console script: the result is complete, so a signal while the interpreter
+            # shuts down must not turn the finished run into a killed one (exit -15, no line)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        elif restore is not None:
             signal.signal(signal.SIGTERM, restore)
 
 

@@ -297,3 +297,23 @@ def test_signals_during_tl_precompute_keep_the_parts_and_resume(tmp_path: Path) 
         got = load_tl_table(out / "t.nc")
         assert got.content_hash == expected, sig.name
         got.close()
+
+
+@pytest.mark.parametrize(("sig", "code", "line"), [(signal.SIGTERM, 143, "terminated (SIGTERM)"),
+                                                   (signal.SIGINT, 130, "interrupted")])  # fmt: skip
+def test_a_signal_while_the_commands_load_is_one_line(sig: signal.Signals, code: int, line: str) -> None:
+    """SIGTERM / SIGINT before the command runs (its modules still importing): the same line and code."""
+    script = (
+        "import os, signal, sys\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+        "import mute_console.cli.main as m\n"
+        "build = m.build_parser\n"
+        "def loading():\n"
+        f"    os.kill(os.getpid(), {int(sig)})\n"
+        "    return build()\n"
+        "m.build_parser = loading\n"
+        "sys.exit(m.main(['env']))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert run.returncode == code, run.stderr
+    assert run.stderr.strip().splitlines() == [line] and run.stdout == ""

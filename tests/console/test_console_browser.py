@@ -319,7 +319,7 @@ def test_cancel_returns_at_once_while_a_stage_runs(plan_page: Any, plan_app: Any
         page.get_by_role("button", name="Replan").dispatch_event("click")
         wait_for(inside.is_set, what="the planner inside the speed-table stage")
         t0 = time.monotonic()
-        page.get_by_role("button", name="Cancel").dispatch_event("click")
+        page.get_by_role("button", name="Cancel", exact=True).dispatch_event("click")
         page.get_by_text("cancelled: replan cancelled", exact=False).first.wait_for()
         took = time.monotonic() - t0
         thread = session.replanner._thread

@@ -24,7 +24,6 @@ a viewer's request too.
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -320,7 +319,6 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
         action="plan-eta", disabled=True,
     )  # fmt: skip
     panel = ResultsPanel(folder, table, history, pin, legend)
-    draw = threading.RLock()  # the session calls back from several threads (replan, live feed, UI)
     job = TradeoffJob(session)
     panel.tradeoff = {
         "status": t_status,
@@ -334,10 +332,6 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
     t_status.content = tradeoff_markdown(job)
 
     def show_tradeoff(j: TradeoffJob) -> None:
-        with draw:
-            _show_tradeoff(j)
-
-    def _show_tradeoff(j: TradeoffJob) -> None:
         t_status.content = tradeoff_markdown(j)
         t_compute.disabled = j.status.state == "running"  # (the thread is still alive when it reports done)
         t_cancel.disabled = j.status.state != "running"
@@ -415,10 +409,6 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> ResultsPanel:
         history.content = session.history.markdown()
 
     def show(_s: Any = None) -> None:
-        with draw:
-            _show()
-
-    def _show() -> None:
         series = session.results()
         table.content = results_markdown(series)
         history.content = session.history.markdown() if session.mode != "replay" else "*replay: no plans*"

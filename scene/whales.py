@@ -12,6 +12,7 @@ import numpy as np
 import trimesh
 import viser
 from numpy.typing import NDArray
+from scipy.sparse.csgraph import connected_components
 
 from mute_console.console.levels import BROADBAND_SCALE_DB, NO_PATH_TEXT, level_text
 from mute_console.sim.state import WhalesState
@@ -29,23 +30,12 @@ def label_groups(xy_km: NDArray[np.float64], merge_km: float = LABEL_MERGE_KM) -
 
     Groups are in the order of their first whale, and list their whales in input order."""
     xy = np.asarray(xy_km, dtype=float).reshape(-1, 2)
-    n = len(xy)
-    parent = list(range(n))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    if n > 1:
-        d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
-        for i, j in zip(*np.nonzero(np.triu(d <= merge_km, 1)), strict=True):
-            parent[root(int(i))] = root(int(j))
+    close = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) <= merge_km  # NaN: False
+    _, component = connected_components(close, directed=False)
     groups: dict[int, list[int]] = {}
-    for i in range(n):
-        groups.setdefault(root(i), []).append(i)
-    return sorted(groups.values(), key=lambda g: g[0])
+    for i, c in enumerate(component):  # dicts keep insertion order: groups by their first whale
+        groups.setdefault(int(c), []).append(i)
+    return list(groups.values())
 
 
 def whale_positions(whales: WhalesState, frame: SceneFrame, exaggeration: float) -> NDArray[np.float32]:

@@ -83,10 +83,6 @@ class PlanningLock:
         self.holder = ""
         self._lock.release()
 
-    def locked(self) -> bool:
-        """True while someone holds the lock."""
-        return self._lock.locked()
-
 
 PLANNING = PlanningLock()
 """Held by the one replan that plans at a time, in the whole process.

@@ -52,12 +52,17 @@ class TradeoffJob:
         self.result: Tradeoff | None = None
         self._thread: threading.Thread | None = None
         self._cancel = threading.Event()
+        self._reporting = threading.RLock()
         self._listeners: list[Callable[[TradeoffJob], None]] = []
 
     def on_change(self, callback: Callable[[TradeoffJob], None]) -> None:
         self._listeners.append(callback)
 
     def _set(self, status: TradeoffStatus) -> None:
+        with self._reporting:  # the job thread and a tab's request report: one at a time, in order
+            self._report(status)
+
+    def _report(self, status: TradeoffStatus) -> None:
         self.status = status
         for cb in list(self._listeners):
             try:

@@ -238,8 +238,6 @@ class SpeedProblem:
         on_progress: Callable[[float], None] | None = None,
     ) -> None:
         t_build = time.perf_counter()
-        self._cancelled = cancelled
-        self._on_progress = on_progress
         if n_legs < 1 or substeps < 1:
             raise MuteError("n_legs and substeps must be >= 1")
         if not 0 < speed_min_kn < speed_max_kn:
@@ -282,7 +280,7 @@ class SpeedProblem:
         self.n_grid = n_grid
         self.tables_reused = False
         """True when the tables were sliced from ``tables_from`` rather than built."""
-        self._build_tables(tables_from)
+        self._build_tables(tables_from, cancelled, on_progress)
         self.table = TableInfo(
             grid_step_m=self.grid_step_m,
             n_grid=self.n_grid,
@@ -332,7 +330,12 @@ class SpeedProblem:
         self.tables_reused = True
         return True
 
-    def _build_tables(self, tables_from: SpeedProblem | None = None) -> None:
+    def _build_tables(
+        self,
+        tables_from: SpeedProblem | None = None,
+        cancelled: Callable[[], bool] | None = None,
+        on_progress: Callable[[float], None] | None = None,
+    ) -> None:
         local_t = self.sample_times_s - self.start_time_s
         lo, hi = self._reachable_m(local_t)
         g = self.grid_step_m
@@ -366,10 +369,10 @@ class SpeedProblem:
         power = np.empty((self.n_whales, m, width))
         rows = max(1, self.chunk_pairs // max(1, width * self.n_whales))
         for a in range(0, m, rows):
-            if self._cancelled is not None and self._cancelled():
+            if cancelled is not None and cancelled():
                 raise SpeedTablesCancelled("speed tables cancelled")
-            if self._on_progress is not None:
-                self._on_progress(a / m)
+            if on_progress is not None:
+                on_progress(a / m)
             b = min(m, a + rows)
             power[:, a:b] = received_power(
                 self.field, ship_xy[None, a:b], wxy[:, a:b, None, :], wz[:, a:b, None], lin

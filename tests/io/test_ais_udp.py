@@ -245,7 +245,7 @@ def finish(proc: subprocess.Popen[str], reader: threading.Thread, timeout_s: flo
 
 @pytest.mark.slow
 def test_udp_sender_drives_the_ship_and_traffic_is_metered(tmp_path: Path) -> None:
-    """The sample replayed at x600 to a twin paced at x600: the own ship follows it; a tanker is heard."""
+    """The sample replayed at x650 to a twin paced at x600: the own ship follows it; a tanker is heard."""
     port = free_udp_port()
     steps = tmp_path / "steps.csv"
     proc, listening, err, reader = start_simulate(ais_scenario(tmp_path), port, "--own-mmsi", str(OWN_MMSI),
@@ -254,7 +254,9 @@ def test_udp_sender_drives_the_ship_and_traffic_is_metered(tmp_path: Path) -> No
         assert listening.wait(RUN_TIMEOUT_S), "".join(err)
         lines = nmea_lines(SAMPLE)
         other = [(None, line) for line in other_vessel_lines()]
-        sent = send_nmea([*lines[:3], *other, *lines[3:]], port, speed=600.0)
+        # the sample's last fix is the voyage's end: fed a little faster than the twin runs, so the
+        # arrival fix reaches the twin before it stops even when the sender wakes late
+        sent = send_nmea([*lines[:3], *other, *lines[3:]], port, speed=650.0)
         out = finish(proc, reader)
     finally:
         if proc.poll() is None:

@@ -39,7 +39,7 @@ BELLHOP_NEXT = DEFAULT_TL_SETTINGS.with_changes(
     model_options=(("method", "arrivals"), ("min_beams", 2000), ("max_beams", 4000)),
     mode="image",
 )
-"""The next table's propagation settings (tools/precompute_next.py)."""
+"""Bellhop with the shipped table's band mode and receiver depths, at a bench-sized beam count."""
 
 
 def _cpu_s() -> float:

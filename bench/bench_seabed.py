@@ -37,23 +37,20 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
-    from precompute_next import NEXT  # the next default table's settings
-
     env = load_environment()
     x, y = point_xy(SHIP_LAT, SHIP_LON)
     depth = float(env.grid.depth_xy(np.array([x]), np.array([y]))[0])
     source = SourcePosition(0, x, y, SHIP_LAT, SHIP_LON, 0.0, 0.0, 0.0, depth)
     ship = Ship(ship_class="other", speed_kn=12.7, length_m=684.97 * M_PER_FT)  # 684.97 ft
-    bands = NEXT.bands
+    bands = DEFAULT_TL_SETTINGS.bands
     sl = get_source_model("jomopans-echo").band_levels_db(ship, bands)
-    model = get_model(NEXT.model, **OPTIONS)
+    model = get_model(DEFAULT_TL_SETTINGS.model, **OPTIONS)
     choices: dict[str, dict[str, object]] = {name: {"seabed": bed} for name, bed in SEABED_TYPES.items()}
     choices["salish-sea-regions"] = {"seabed_model": "salish-sea-regions"}
     rows: dict[str, dict[str, float | int]] = {}
     t0 = time.perf_counter()
     for name, change in choices.items():
-        settings = NEXT.with_changes(radius_km=3.0, seabed_model="uniform", **change)
+        settings = DEFAULT_TL_SETTINGS.with_changes(radius_km=3.0, seabed_model="uniform", **change)
         levels = []
         for radial in radials_for_source(env, settings, source):
             if radial.env is None or radial.env.max_range_m < RANGE_M:
@@ -74,9 +71,9 @@ def main() -> None:
     report = {
         "ship": {"lat": SHIP_LAT, "lon": SHIP_LON, "class": "other", "length_ft": 684.97, "speed_kn": 12.7},
         "receiver": {"range_m": RANGE_M, "depth_m": DEPTH_M},
-        "model": NEXT.model,
+        "model": DEFAULT_TL_SETTINGS.model,
         "model_options": OPTIONS,
-        "mode": NEXT.mode,
+        "mode": DEFAULT_TL_SETTINGS.mode,
         "broadband_received_level_db_re_1uPa": rows,
         "elapsed_s": round(time.perf_counter() - t0, 1),
     }

@@ -42,6 +42,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 # ------------------------------------------------------------------ precompute
 def _add_precompute(actions: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from mute_console.acoustics.tl_table.settings import BAND_MODES
     from mute_console.acoustics.tl_table.settings import DEFAULT_TL_SETTINGS as D
     from mute_console.paths import ASSETS_DIR
 
@@ -82,9 +83,20 @@ def _add_precompute(actions: argparse._SubParsersAction[argparse.ArgumentParser]
     )
     g.add_argument("--radials", type=int_in(1, 720), help=f"bearings per source ({D.n_radials})")
     g.add_argument("--radius-km", type=positive(200, "km"), help=f"radial length (km; {D.radius_km:g})")
-    g.add_argument("--model", help=f"propagation model name ({D.model})")
     g.add_argument(
-        "--beams", type=int_in(1, 1_000_000), help="beams per Bellhop run (default: the model's own rule)"
+        "--model",
+        help=f"propagation model name ({D.model}); another model starts without the default's "
+        "options, in the semicoherent band mode",
+    )
+    g.add_argument(
+        "--mode",
+        choices=BAND_MODES,
+        help=f"how a band's TL is formed ({D.mode}; 'image' needs a model with a native band method)",
+    )
+    g.add_argument(
+        "--beams",
+        type=int_in(1, 1_000_000),
+        help=f"beams per Bellhop run ({dict(D.model_options).get('beams', 'the model rule')})",
     )
     r = p.add_argument_group("run")
     r.add_argument(
@@ -121,8 +133,16 @@ def settings_from_args(args: argparse.Namespace) -> Any:
         changes["offsets_km"] = tuple(args.offsets_km)
     if getattr(args, "bands", None):
         changes["bands_hz"] = tuple(args.bands)
+    # the default's model options and band mode belong to its model: another model starts from the
+    # plain semicoherent band mode without options
+    other_model = "model" in changes and changes["model"] != DEFAULT_TL_SETTINGS.model
+    if other_model:
+        changes["model_options"] = ()
+        changes["mode"] = "semicoherent"
+    if getattr(args, "mode", None) is not None:
+        changes["mode"] = args.mode
     if getattr(args, "beams", None) is not None:
-        options = dict(DEFAULT_TL_SETTINGS.model_options)
+        options = {} if other_model else dict(DEFAULT_TL_SETTINGS.model_options)
         options["beams"] = args.beams
         changes["model_options"] = tuple(options.items())
     return DEFAULT_TL_SETTINGS.with_changes(**changes) if changes else DEFAULT_TL_SETTINGS

@@ -44,8 +44,7 @@ from mute_console.acoustics.tl_table import (
     quantise_tl,
 )
 from mute_console.acoustics.tl_table.geometry import source_positions
-from mute_console.acoustics.tl_table.store import atomic_path, read_part, valid_part, write_part
-from mute_console.acoustics.tl_table.worker import (
+from mute_console.acoustics.tl_table.records import (
     RADIAL_FAILED,
     RADIAL_NO_WATER,
     RADIAL_RETRIED,
@@ -54,6 +53,7 @@ from mute_console.acoustics.tl_table.worker import (
     SOURCE_RETRIED,
     SourceResult,
 )
+from mute_console.acoustics.tl_table.store import atomic_path, read_part, valid_part, write_part
 from mute_console.cli.main import main as cli_main
 from mute_console.data.environment import Environment, load_environment
 from mute_console.errors import MuteError

@@ -1,7 +1,7 @@
 """Precomputed transmission-loss table along the shipping lanes (``mute tl``).
 
 Settings (:mod:`.settings`) -> source positions and radials
-(:mod:`.geometry`) -> one result per source (:mod:`.worker`) -> part files and
+(:mod:`.geometry`) -> one result per source (:mod:`.worker`, :mod:`.records`) -> part files and
 the assembled netCDF table (:mod:`.pipeline`, :mod:`.store`) ->
 :func:`load_tl_table` -> :class:`GriddedSurrogate` (:mod:`.surrogate`), the
 default :class:`~mute_console.acoustics.tl_field.TransmissionLossField`. ``docs/tl_table.md`` describes the
@@ -24,10 +24,10 @@ _EXPORTS: dict[str, str] = {
     "StaleTableWarning": "store",
     "TLTable": "store",
     "content_hash": "store",
-    "dequantise_tl": "store",
+    "dequantise_tl": "records",
     "load_tl_table": "store",
     "provenance": "store",
-    "quantise_tl": "store",
+    "quantise_tl": "records",
     "PrecomputeReport": "pipeline",
     "parts_dir_for": "pipeline",
     "precompute": "pipeline",
@@ -35,8 +35,8 @@ _EXPORTS: dict[str, str] = {
     "PaperRBFSurrogate": "rbf_surrogate",
     "validate": "validate",
     "surrogate_from_file": "surrogate",
-    "RADIAL_STATUS": "worker",
-    "SOURCE_STATUS": "worker",
+    "RADIAL_STATUS": "records",
+    "SOURCE_STATUS": "records",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -48,7 +48,7 @@ import netCDF4
 import numpy as np
 from tqdm import tqdm
 
-from mute_console.acoustics.propagation import get_model
+from mute_console.acoustics.propagation import MultiBandPropagationModel, get_model
 from mute_console.acoustics.tl_table.geometry import (
     Radial,
     radial_cost,
@@ -56,10 +56,17 @@ from mute_console.acoustics.tl_table.geometry import (
     source_positions,
     ssp_arrays,
 )
+from mute_console.acoustics.tl_table.records import (
+    RADIAL_FAILED,
+    RADIAL_NO_WATER,
+    SOURCE_FAILED,
+    SOURCE_RETRIED,
+    TL_FILL,
+    SourceResult,
+)
 from mute_console.acoustics.tl_table.settings import DEFAULT_TL_SETTINGS, TLTableSettings
 from mute_console.acoustics.tl_table.store import (
     DEFAULT_TABLE_PATH,
-    TL_FILL,
     assemble,
     content_hash,
     machine_info,
@@ -69,15 +76,7 @@ from mute_console.acoustics.tl_table.store import (
     valid_part,
     write_part,
 )
-from mute_console.acoustics.tl_table.worker import (
-    RADIAL_FAILED,
-    RADIAL_NO_WATER,
-    SOURCE_FAILED,
-    SOURCE_RETRIED,
-    SourceResult,
-    SourceTask,
-    compute_source,
-)
+from mute_console.acoustics.tl_table.worker import SourceTask, compute_source
 from mute_console.data.environment import Environment, load_environment
 from mute_console.errors import MuteError
 
@@ -292,10 +291,15 @@ def precompute(
     assembled only once every source is done).
     """
     t0 = time.perf_counter()
-    try:  # an unknown model or a bad option fails here, not in every worker
-        get_model(settings.model, **settings.model_options_dict)
+    try:  # an unknown model, a bad option or a mode the model cannot run fails here, not in every worker
+        model = get_model(settings.model, **settings.model_options_dict)
     except TypeError as exc:
         raise MuteError(f"bad options for model {settings.model!r}: {exc}") from None
+    if settings.mode == "image" and not isinstance(model, MultiBandPropagationModel):
+        raise MuteError(
+            f"band mode 'image' needs a model with a native band method (e.g. bellhop-multiband), "
+            f"not {settings.model!r}; use --mode semicoherent"
+        )
     out_path = Path(DEFAULT_TABLE_PATH if out is None else out)
     parts = parts_dir_for(out_path)
     env = env if env is not None else load_environment()

@@ -79,7 +79,8 @@ class TLTableSettings:
     (:data:`~mute_console.data.seabed.REGIONAL_SEABEDS`; ``"uniform"``: ``seabed`` everywhere).
     ``tl_quantum_db``: storage resolution of TL (dB).
 
-    The field defaults are the shipped table's (:data:`DEFAULT_TL_SETTINGS`).
+    The field defaults are a quick semicoherent table on one uniform seabed (small test and
+    development tables start from them); the shipped table is :data:`DEFAULT_TL_SETTINGS`.
     """
 
     spacing_km: float = 3.0
@@ -243,10 +244,23 @@ class TLTableSettings:
         return hashlib.sha256(self.to_json().encode()).hexdigest()
 
 
-DEFAULT_TL_SETTINGS = TLTableSettings()
+DEFAULT_TL_SETTINGS = TLTableSettings(
+    depths_m=(1.0, 2.0, 4.0, 8.0, 12.0, 20.0, 30.0, 50.0, 75.0, 100.0),
+    model_options=(
+        ("beams", 8000),
+        ("fan_split_deg", 30.0),
+        ("method", "arrivals"),
+        ("steep_beam_ratio", 0.25),
+    ),
+    mode="image",
+    seabed_model="salish-sea-regions",
+)
 """The shipped table ``assets/tl_table.nc``: 101 sources every 3 km on the outbound centreline, 36
-radials of up to 100 km, 30 bands, 127 ranges x 8 depths, ``bellhop-multiband``, 0.1 dB int16.
+radials of up to 100 km, 30 bands, 127 ranges x 10 depths (1-100 m, dense near the surface),
+``bellhop-multiband`` from arrivals (8000 beams, split fans), the surface image applied at the
+receiver as well as the source (``mode="image"``), the seabed of each region along the radial
+(``salish-sea-regions``), 0.1 dB int16.
 
-Sized by the budget in ``docs/tl_table.md``: ~2.5-3 CPU-hours (~1.5 h on 2 idle cores) and
-~37-44 MB (the 50 MB file limit is what binds).
+Measured cost: about 1000 CPU-s per source (650-3000 s), ~28 CPU-h for the table, computed over
+several sessions with resume (``docs/tl_table.md``); the file is ~59 MB.
 """

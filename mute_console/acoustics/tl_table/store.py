@@ -8,7 +8,7 @@ full description). Dimensions ``source, bearing, band, depth, range``:
   ``_FillValue`` -32768 = NaN (no water: below the seabed or beyond the end
   of the radial); 32767 = +inf (water with zero field; a generic CF reader
   shows 32767 quanta, 3276.7 dB at 0.1 dB). Finite TL is rounded to the
-  quantum and clipped to +-32766 quanta. zlib level 6 with byte shuffle,
+  quantum and clipped to +-32766 quanta. zlib level 9 with byte shuffle,
   chunked by source and up to 1 MiB of bearings.
 * per radial: ``bottom_depth_m(source, bearing, range)`` (float32, NaN
   beyond the end), ``radial_end_m``, ``radial_end_reason`` (radius / land /
@@ -58,6 +58,15 @@ from numpy.typing import NDArray
 
 from mute_console import __version__
 from mute_console.acoustics.bands import BandSet
+from mute_console.acoustics.tl_table.records import (
+    RADIAL_STATUS,
+    SOURCE_FAILED,
+    SOURCE_STATUS,
+    TL_FILL,
+    TL_NO_FIELD,
+    SourceResult,
+    dequantise_tl,
+)
 from mute_console.acoustics.tl_table.settings import TLTableSettings
 from mute_console.errors import MuteError
 from mute_console.paths import ASSETS_DIR, PROJECT_ROOT, data_file
@@ -65,7 +74,6 @@ from mute_console.provenance import file_sha256, python_files, source_fingerprin
 
 if TYPE_CHECKING:
     from mute_console.acoustics.tl_table.geometry import Radial, SourcePosition
-    from mute_console.acoustics.tl_table.worker import SourceResult
 
 log = logging.getLogger(__name__)
 
@@ -86,11 +94,6 @@ SOURCE_FIELDS: tuple[str, ...] = (
 )
 """Per-source geometry stored as ``source_<field>`` (m, deg) and exposed as ``TLTable.sources``."""
 
-TL_FILL = np.int16(-32768)
-"""Stored code of NaN TL (no water)."""
-TL_NO_FIELD = np.int16(32767)
-"""Stored code of +inf TL (water, zero field)."""
-
 INPUT_FILES: tuple[tuple[str, str], ...] = (
     ("bathymetry/bathymetry_201702_HS.nc", "HS150 source bathymetry grid"),
     ("bathymetry/bathymetry_sss150_20240822.nc", "SSS150 source bathymetry grid"),
@@ -109,30 +112,10 @@ CODE_FILES: tuple[str, ...] = (
     "mute_console/acoustics/absorption.py",
     "mute_console/acoustics/bands.py",
     "mute_console/acoustics/tl_table/geometry.py",
+    "mute_console/acoustics/tl_table/records.py",
     "mute_console/acoustics/tl_table/worker.py",
 )
 """Code that computes the numbers; fingerprinted (docstrings and formatting ignored) for a warning."""
-
-
-# ------------------------------------------------------------------ quantising
-def quantise_tl(tl_db: NDArray[np.float64], quantum_db: float) -> NDArray[np.int16]:
-    """TL (dB; NaN, +inf allowed) -> int16 codes: round(TL / quantum), NaN -> -32768, +inf -> 32767."""
-    tl = np.asarray(tl_db, dtype=float)
-    out = np.full(tl.shape, TL_FILL, dtype=np.int16)
-    finite = np.isfinite(tl)
-    out[finite] = np.clip(np.rint(tl[finite] / quantum_db), -32767, 32766).astype(np.int16)
-    out[np.isposinf(tl)] = TL_NO_FIELD
-    out[np.isneginf(tl)] = -32767
-    return out
-
-
-def dequantise_tl(codes: NDArray[np.int16], quantum_db: float) -> NDArray[np.float32]:
-    """Inverse of :func:`quantise_tl` (dB, float32)."""
-    raw = np.asarray(codes)
-    out = raw.astype(np.float32) * np.float32(quantum_db)
-    out[raw == TL_FILL] = np.nan
-    out[raw == TL_NO_FIELD] = np.inf
-    return out
 
 
 # ------------------------------------------------------------------ provenance
@@ -289,8 +272,6 @@ def write_part(parts_dir: Path, result: SourceResult) -> Path:
 
 def read_part(path: Path, with_data: bool = True) -> SourceResult:
     """Read a part file back as the worker's result (``with_data=False``: attributes only, empty arrays)."""
-    from mute_console.acoustics.tl_table.worker import SourceResult  # worker imports this module
-
     with netCDF4.Dataset(path, "r") as nc:
         nc.set_auto_maskandscale(False)
         a = {k: nc.getncattr(k) for k in nc.ncattrs()}
@@ -342,7 +323,6 @@ def assemble(
 ) -> Path:
     """Write the final table from the part files of every source, atomically (see module doc)."""
     from mute_console.acoustics.tl_table.geometry import END_REASONS
-    from mute_console.acoustics.tl_table.worker import RADIAL_STATUS, SOURCE_STATUS
 
     bands: BandSet = settings.bands
     ranges = settings.ranges_m()
@@ -403,7 +383,7 @@ def assemble(
             "i2",
             ("source", "bearing", "band", "depth", "range"),
             zlib=True,
-            complevel=6,
+            complevel=9,
             shuffle=True,
             chunksizes=(1, _chunk_bearings((nb, nf, nz, nr)), nf, nz, nr),
             fill_value=TL_FILL,
@@ -523,7 +503,7 @@ class TLTable:
 
     Arrays: ``source_xy`` (n_source, 2) UTM m, ``bearings_deg`` (deg, grid
     north cw), ``ranges_m``, ``depths_m`` (m), ``bands``; per source
-    ``source_status`` (codes of :data:`~.worker.SOURCE_STATUS`),
+    ``source_status`` (codes of :data:`~.records.SOURCE_STATUS`),
     ``source_message``; per radial ``radial_status``, ``radial_end_m`` (m),
     ``bottom_depth_m`` (source, bearing, range; m). ``tl_db(i)`` gives one
     source's TL (dB, float32, ``[bearing, band, depth, range]``; NaN no
@@ -564,8 +544,6 @@ class TLTable:
     @property
     def ok(self) -> NDArray[np.bool_]:
         """Sources whose every radial ran (possibly after a retry)."""
-        from mute_console.acoustics.tl_table.worker import SOURCE_FAILED
-
         return self.source_status != SOURCE_FAILED
 
     @property

@@ -18,25 +18,21 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from mute_console.acoustics.propagation import band_transmission_loss, get_model
 from mute_console.acoustics.tl_table.geometry import Radial
+from mute_console.acoustics.tl_table.records import (
+    RADIAL_FAILED,
+    RADIAL_NO_WATER,
+    RADIAL_OK,
+    RADIAL_RETRIED,
+    SOURCE_FAILED,
+    SOURCE_OK,
+    SOURCE_RETRIED,
+    SourceResult,
+    quantise_tl,
+)
 from mute_console.acoustics.tl_table.settings import TLTableSettings
-from mute_console.acoustics.tl_table.store import quantise_tl
-
-RADIAL_OK, RADIAL_RETRIED, RADIAL_FAILED, RADIAL_NO_WATER = 0, 1, 2, 3
-RADIAL_STATUS: dict[int, str] = {
-    RADIAL_OK: "ok",
-    RADIAL_RETRIED: "ok_after_retry",
-    RADIAL_FAILED: "failed",
-    RADIAL_NO_WATER: "no_water",
-}
-"""Codes of ``radial_status``."""
-
-SOURCE_OK, SOURCE_RETRIED, SOURCE_FAILED = 0, 1, 2
-SOURCE_STATUS: dict[int, str] = {SOURCE_OK: "ok", SOURCE_RETRIED: "ok_after_retry", SOURCE_FAILED: "failed"}
-"""Codes of ``source_status``: failed = at least one radial failed twice (its TL is NaN)."""
 
 MAX_ATTEMPTS = 2
 """Model runs per radial before it is recorded as failed (one retry)."""
@@ -50,20 +46,6 @@ class SourceTask:
     content_hash: str
     settings: TLTableSettings
     radials: tuple[Radial, ...]
-
-
-@dataclass(frozen=True)
-class SourceResult:
-    """TL of one source, quantised: ``tl`` int16 ``[bearing, band, depth, range]`` (see :mod:`.store`)."""
-
-    index: int
-    content_hash: str
-    tl: NDArray[np.int16]
-    radial_status: NDArray[np.int8]
-    status: int
-    message: str
-    compute_s: float
-    worker: str
 
 
 def compute_source(task: SourceTask) -> SourceResult:

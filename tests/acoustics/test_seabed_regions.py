@@ -62,9 +62,11 @@ def test_long_format_bathymetry_changes_tl_only_where_the_seabed_changes() -> No
 
 
 def test_table_settings_seabed_model() -> None:
-    assert "seabed_model" not in DEFAULT_TL_SETTINGS.to_json()  # canonical form of uniform tables
+    uniform = TLTableSettings()
+    assert "seabed_model" not in uniform.to_json()  # canonical form of uniform tables
     regional = TLTableSettings(seabed_model="salish-sea-regions")
     assert TLTableSettings.from_json(regional.to_json()) == regional
-    assert regional.digest() != DEFAULT_TL_SETTINGS.digest()
+    assert regional.digest() != uniform.digest()
+    assert DEFAULT_TL_SETTINGS.seabed_model == "salish-sea-regions"  # the shipped table's
     with pytest.raises(MuteError, match="seabed_model"):
         TLTableSettings(seabed_model="mars")

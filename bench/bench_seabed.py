@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from mute_console.acoustics.propagation import band_transmission_loss, get_model
 from mute_console.acoustics.source_levels import M_PER_FT, Ship
 from mute_console.acoustics.source_levels import get_model as get_source_model
 from mute_console.acoustics.tl_table.geometry import SourcePosition, radials_for_source
+from mute_console.acoustics.tl_table.settings import DEFAULT_TL_SETTINGS
 from mute_console.data.environment import load_environment, point_xy
 from mute_console.data.seabed import SEABED_TYPES
 

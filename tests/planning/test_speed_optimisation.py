@@ -428,3 +428,32 @@ def test_coarse_to_fine_reaches_the_fine_lattice_answer(problem: SpeedProblem) -
     assert staged.info["converged"]
     with pytest.raises(MuteError, match="coarse_factor"):
         DPSettings(coarse_factor=0)
+
+
+def test_segment_mutation_moves_one_run_of_legs_together() -> None:
+    from mute_console.planning.speed.ga.algorithm import segment_mutation
+
+    rng = np.random.default_rng(3)
+    n_legs = 40
+    xl, xu = np.full(n_legs, 8.0), np.full(n_legs, 16.0)
+    before = rng.uniform(9.0, 15.0, size=(400, n_legs))
+    after = before.copy()
+    segment_mutation(after, xl, xu, 0.5, 20.0, rng)
+    changed = np.flatnonzero(np.any(after != before, axis=1))
+    assert 120 <= changed.size <= 280  # about half of the rows
+    kinds = set()
+    for row in changed:
+        legs = np.flatnonzero(after[row] != before[row])
+        assert legs[-1] - legs[0] + 1 == legs.size <= n_legs // 4  # one run of consecutive legs
+        run = after[row, legs]
+        assert np.all((run >= 8.0) & (run <= 16.0))
+        if np.all(run == 16.0) or np.all(run == 8.0):
+            kinds.add("bound")
+        else:
+            shift = run - before[row, legs]
+            assert np.allclose(shift, shift[0])  # one common offset (no leg clipped from 9-15 kn)
+            kinds.add("shift")
+    assert kinds == {"bound", "shift"}
+    untouched = before.copy()
+    segment_mutation(untouched, xl, xu, 0.0, 20.0, rng)
+    assert np.array_equal(untouched, before)

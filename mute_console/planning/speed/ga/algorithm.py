@@ -19,12 +19,18 @@ with ``problem`` a :class:`.PymooSpeedProblem`;
 :class:`~.optimiser.GASpeedOptimiser` wires it up.
 
 Operators: binary tournament (feasibility first, then J_s), simulated binary
-crossover (SBX) and polynomial mutation (PM), elitist (mu + lambda) survival
+crossover (SBX), polynomial mutation (PM) and segment mutation, elitist (mu + lambda) survival
 (sorted by constraint violation, then J_s, as pymoo's ``FitnessSurvival``),
 exact-duplicate elimination (bit-identical speed vectors), and a repair
 operator that projects every candidate onto the feasible set (bounds and
 TDT = route length exactly; :func:`~mute_console.planning.speed.problem.project_speeds`).
 The repaired speeds replace the candidate's genes (Lamarckian repair).
+
+Segment mutation (:func:`segment_mutation`, ``segment_prob``): an offspring may also have one
+run of consecutive legs shifted by a common offset or set to a speed bound before the repair.
+J_s often improves only by trading time between stretches (faster where no whale hears the
+ship, slower where one does), a move that spans many legs; per-leg SBX and PM almost never make
+it, so without this operator the GA stalls 0.5-0.7 dB above the DP on C1M2.
 
 Constraint handling: repair by Euclidean projection, not the MUTE-DSS
 paper's niching penalty. The feasible set is a hyperplane slab of zero
@@ -104,6 +110,40 @@ def unique_rows(X: NDArray[np.float64], other: NDArray[np.float64] | None = None
     keep = np.zeros(allx.shape[0], dtype=bool)
     keep[first] = True
     return keep[allx.shape[0] - n :]
+
+
+def segment_mutation(
+    Y: NDArray[np.float64],
+    xl: NDArray[np.float64],
+    xu: NDArray[np.float64],
+    prob: float,
+    eta_m: float,
+    rng: np.random.Generator,
+) -> None:
+    """In place: each row with probability ``prob`` gets one run of consecutive legs moved together.
+
+    The run starts anywhere and is 1 to a quarter of the legs long. Half the moves shift it by one
+    common offset, a PM-sized step (about ``(xu - xl) / (eta_m + 1)``, either sign); the other
+    half set it to the lower or the upper bound. The repair that follows moves the other legs to
+    keep the distance, so a move trades time between the run and the rest of the voyage, which
+    per-leg operators almost never do.
+    """
+    n_rows, n_legs = Y.shape
+    rows = np.flatnonzero(rng.random(n_rows) < prob)
+    if rows.size == 0:
+        return
+    longest = max(1, n_legs // 4)
+    lengths = rng.integers(1, longest + 1, size=rows.size)
+    starts = rng.integers(0, n_legs, size=rows.size)
+    to_bound = rng.random(rows.size) < 0.5
+    upper = rng.random(rows.size) < 0.5
+    step = (xu[0] - xl[0]) / (eta_m + 1.0) * rng.uniform(-1.0, 1.0, size=rows.size)
+    for k, row in enumerate(rows):
+        legs = slice(int(starts[k]), min(n_legs, int(starts[k] + lengths[k])))
+        if to_bound[k]:
+            Y[row, legs] = xu[legs] if upper[k] else xl[legs]
+        else:
+            Y[row, legs] = np.clip(Y[row, legs] + step[k], xl[legs], xu[legs])
 
 
 class SpeedGA(Algorithm):
@@ -192,6 +232,8 @@ class SpeedGA(Algorithm):
                     Y[mutate], self.xl, self.xu, np.full(k, self.eta_m), np.full(k, self.prob_var_m),
                     at_least_once=False, random_state=rng,
                 )  # fmt: skip
+            if s.segment_prob > 0.0:
+                segment_mutation(Y, self.xl, self.xu, s.segment_prob, self.eta_m, rng)
             Y = p.repair(Y)
             done = np.vstack([self.X, *out]) if out else self.X
             Y = Y[unique_rows(Y, done)]

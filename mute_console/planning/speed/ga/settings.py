@@ -29,6 +29,9 @@ class GASettings:
     """PM: probability per leg; default 1 / n_legs (-)."""
     mutation_eta: float = 20.0
     """PM: distribution index of the first generation, or throughout when not ``adaptive`` (-)."""
+    segment_prob: float = 0.5
+    """Segment mutation: probability that an offspring also has one run of consecutive legs shifted
+    by one common offset, or set to a speed bound (-); 0 turns it off."""
     adaptive: bool = True
     """Set the PM distribution index from the population's diversity every generation."""
     diversity_scale: float = 1.0

@@ -4,7 +4,8 @@ For each case the speed problem along the scenario's lane track (the baseline ro
 BIT* run) is built once on the default TL field, solved by the DP, then by the GA (population
 and generations from the command line, time budget off) for each seed and each
 ``segment_prob``. Prints GA - DP (dB re 1 uPa^2 h), generations, why the GA stopped and its
-time, every GA run measured against the DP of the same run. Never asserts anything.
+time (on stderr), every GA run measured against the DP of the same run; ``--json`` prints all
+of it on stdout. Never asserts anything.
 
     MUTE_DATA_DIR=../shared/data .venv/bin/python bench/bench_ga_gap.py \\
         [--cases C1M1 C1M2 C2M2] [--seeds 0 1] [--segment-prob 0 0.5] [--json]
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from typing import Any
 
@@ -55,6 +57,7 @@ def run_case(
             print(
                 f"{case}: segment_prob {prob:g}, seed {seed}: GA - DP {r['ga_minus_dp_db']:+.3f} dB, "
                 f"{r['generations']} generations ({r['termination']}), {r['ga_s']:.1f} s",
+                file=sys.stderr,
                 flush=True,
             )
     return {"case": case, "propagation": field.name, "tables_s": tables_s, "dp_j_s_db": dp.j_s_db,

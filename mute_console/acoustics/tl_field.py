@@ -189,7 +189,8 @@ def field_by_name(
 @lru_cache(maxsize=2)
 def _table_surrogate(path: str, _mtime_ns: int, _size: int, _data_dir: str) -> TransmissionLossField:
     """The surrogate over one table file, decoded once per process (it is read-only and large:
-    about 450 MB for the shipped table). A rewritten file or another data folder is a new key."""
+    277 MB of int16 codes for the shipped table, about 1.9 GB peak while decoding). A rewritten
+    file or another data folder is a new key."""
     from mute_console.acoustics.tl_table.surrogate import surrogate_from_file
 
     return surrogate_from_file(path)

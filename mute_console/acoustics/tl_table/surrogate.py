@@ -56,7 +56,7 @@ TL is clipped to the cap. :meth:`GriddedSurrogate.tl_db` and
 position before broadcasting against the receivers. :meth:`GriddedSurrogate.tl_db_numpy`
 is the same method as array code (chunks of :attr:`GriddedSurrogate.chunk` pairs), the
 reference the kernel is checked against. The whole table is decoded once, float32
-``[source, bearing, depth, range, band]``, and kept as its int16 codes (about 225 MB
+``[source, bearing, depth, range, band]``, and kept as its int16 codes (about 277 MB
 for the default table).
 """
 

@@ -50,7 +50,7 @@ def main() -> None:
     rows: dict[str, dict[str, float | int]] = {}
     t0 = time.perf_counter()
     for name, change in choices.items():
-        settings = DEFAULT_TL_SETTINGS.with_changes(radius_km=3.0, seabed_model="uniform", **change)
+        settings = DEFAULT_TL_SETTINGS.with_changes(**{"radius_km": 3.0, "seabed_model": "uniform", **change})
         levels = []
         for radial in radials_for_source(env, settings, source):
             if radial.env is None or radial.env.max_range_m < RANGE_M:

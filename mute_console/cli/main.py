@@ -116,6 +116,15 @@ def _quiet_stdout() -> None:
         pass
 
 
+def _stopped(exc: BaseException) -> int:
+    """A SIGTERM (``Terminated``, exit 143) or SIGINT (exit 130): its one line on stderr, its code."""
+    if isinstance(exc, Terminated):
+        print(f"terminated ({exc})", file=sys.stderr)
+        return 143
+    print("interrupted", file=sys.stderr)
+    return 130
+
+
 def _run(args: argparse.Namespace) -> int:
     try:
         code = int(args.func(args) or 0)
@@ -131,12 +140,8 @@ def _run(args: argparse.Namespace) -> int:
         where = f" {exc.filename}" if exc.filename else ""
         print(f"error: cannot use{where}: {one_line(exc.strerror or str(exc))}", file=sys.stderr)
         return 2
-    except Terminated as exc:
-        print(f"terminated ({exc})", file=sys.stderr)
-        return 143
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except (Terminated, KeyboardInterrupt) as exc:
+        return _stopped(exc)
     except (RecursionError, MemoryError) as exc:
         print(f"error: input too large or too deeply nested ({type(exc).__name__})", file=sys.stderr)
         return 2
@@ -159,12 +164,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             args = build_parser().parse_args(argv)
         except SystemExit as exc:  # usage error (one line printed, code 2), --help or --version (0)
             return exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 2
-        except Terminated as exc:  # while the command modules load: nothing started, nothing written
-            print(f"terminated ({exc})", file=sys.stderr)
-            return 143
-        except KeyboardInterrupt:
-            print("interrupted", file=sys.stderr)
-            return 130
+        except (Terminated, KeyboardInterrupt) as exc:  # while the command modules load: nothing written
+            return _stopped(exc)
         with warnings.catch_warnings(record=True) as caught:
             code = _run(args)
         if code == 0:

@@ -96,7 +96,7 @@ def _add_precompute(actions: argparse._SubParsersAction[argparse.ArgumentParser]
     g.add_argument(
         "--beams",
         type=int_in(1, 1_000_000),
-        help=f"beams per Bellhop run ({dict(D.model_options).get('beams', 'the model rule')})",
+        help=f"beams per Bellhop run ({D.model_options_dict.get('beams', 'the model rule')})",
     )
     r = p.add_argument_group("run")
     r.add_argument(
@@ -142,7 +142,7 @@ def settings_from_args(args: argparse.Namespace) -> Any:
     if getattr(args, "mode", None) is not None:
         changes["mode"] = args.mode
     if getattr(args, "beams", None) is not None:
-        options = {} if other_model else dict(DEFAULT_TL_SETTINGS.model_options)
+        options = {} if other_model else DEFAULT_TL_SETTINGS.model_options_dict
         options["beams"] = args.beams
         changes["model_options"] = tuple(options.items())
     return DEFAULT_TL_SETTINGS.with_changes(**changes) if changes else DEFAULT_TL_SETTINGS

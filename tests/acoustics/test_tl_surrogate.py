@@ -238,3 +238,28 @@ def test_kernel_matches_the_array_reference(table: TLTable, surrogate: GriddedSu
     np.testing.assert_allclose(
         grid, surrogate.tl_db_numpy(ship[:5, None, :], rcv[None, :50, :], z[None, :50]), atol=1e-3
     )
+
+
+def test_kernel_blocks_and_the_memo_path_match_the_reference(surrogate: GriddedSurrogate) -> None:
+    """Ships moving past fixed receivers (the speed tables' layout: far lookups reused from the memo,
+    band sums taken from it) give the array reference's power, whatever the number of blocks."""
+    from mute_console.acoustics.tl_table.surrogate_kernel import pair_power
+
+    xy = surrogate.source_xy
+    a, b = xy[0], xy[min(3, xy.shape[0] - 1)]
+    ship = a + np.linspace(0.0, 1.0, 3000)[:, None] * (b - a + 1.0)  # 3000 positions along a line
+    rcv = np.array([a + [2500.0, 1800.0], b + [-3000.0, 500.0], 0.5 * (a + b) + [200.0, -150.0]])
+    z = np.array([1.0, 12.0, 40.0])
+    band_power = 10.0 ** np.linspace(14.0, 18.0, surrogate.bands.index.size)
+    s, r, zz = ship[None, :, :], rcv[:, None, :], z[:, None]
+    power = surrogate.received_power(s, r, zz, band_power)
+    ref = 10.0 ** (-surrogate.tl_db_numpy(s, r, zz) / 10.0) @ band_power
+    np.testing.assert_allclose(power, ref, rtol=1e-4)
+    src, rcv_f, z_f, at, rows, dist, weight, _ = surrogate._pairs(s, r, zz)
+    outs = []
+    for blocks in (1, 7):
+        out = np.empty(src.shape[0])
+        pair_power(*surrogate._kernel_args(), src, rcv_f, z_f, at, rows, dist, weight, band_power, out, blocks)
+        outs.append(out)
+    np.testing.assert_allclose(outs[0], outs[1], rtol=1e-13)
+    np.testing.assert_allclose(outs[0], power.ravel(), rtol=1e-13)

@@ -73,7 +73,7 @@ from scipy.spatial import cKDTree
 from mute_console.acoustics.bands import BandSet
 from mute_console.acoustics.pairs import broadcast_pairs
 from mute_console.acoustics.tl_table.store import StaleAction, TLTable, load_tl_table
-from mute_console.acoustics.tl_table.surrogate_kernel import pair_power, pair_tl
+from mute_console.acoustics.tl_table.surrogate_kernel import n_blocks, pair_power, pair_tl
 from mute_console.errors import MuteError
 
 DEFAULT_CAP_DB = 200.0
@@ -93,10 +93,11 @@ _SAME_POSITION_M = 1.0
 """A ship closer than this to a table source uses that source alone."""
 
 _PairArrays = tuple[
-    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64],
     NDArray[np.int64], NDArray[np.float64], NDArray[np.float64], tuple[int, ...],
 ]  # fmt: skip
-"""Ship (n, 2), receiver (n, 2), depth (n,), source rows, distances and weights (n, k), pair shape."""
+"""Ship (n, 2), receiver (n, 2), depth (n,), ship row (n,), the ships' source rows, distances and
+weights (n_ship, k), pair shape."""
 
 _KernelArgs = tuple[
     NDArray[np.int16], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
@@ -216,27 +217,31 @@ class GriddedSurrogate:
     def _pairs(
         self, source_xy: ArrayLike, receiver_xy: ArrayLike, receiver_depth_m: ArrayLike
     ) -> _PairArrays:
-        """Flat pair arrays for the kernel: ship, receiver (n, 2), depth (n,), source rows, distances
-        and weights (n, k), and the pair shape. The nearest sources are found once per ship position
-        as given (before broadcasting against the receivers)."""
+        """Flat pair arrays for the kernel: ship, receiver (n, 2), depth (n,), the pair's ship row
+        (n,), the ships' source rows, distances and weights (n_ship, k), and the pair shape.
+
+        The nearest sources are found once per distinct ship position (the speed tables ask for
+        the same route nodes at many sample times)."""
         ship = np.asarray(source_xy, dtype=float)
         if ship.shape[-1:] != (2,):
             raise MuteError("source_xy and receiver_xy need a trailing axis of 2 (x, y)")
         src, rcv, z, shape = broadcast_pairs(ship, receiver_xy, receiver_depth_m)
-        near = self.nearest_sources(ship)
-        k = self.n_nearest
         lead = ship.shape[:-1]
         pad = (1,) * (len(shape) - len(lead))  # broadcast_pairs aligns trailing axes
-
-        def flat[S: np.generic](a: NDArray[S]) -> NDArray[S]:
-            return np.ascontiguousarray(
-                np.broadcast_to(a.reshape(*pad, *lead, k), (*shape, k)).reshape(-1, k)
-            )
-
+        flat_ship = np.ascontiguousarray(ship.reshape(-1, 2))
+        if flat_ship.shape[0] > 1 and np.all(np.isfinite(flat_ship)):
+            keys = flat_ship.view(np.complex128).ravel()  # (x, y) as one sortable value
+            distinct, ship_row = np.unique(keys, return_inverse=True)
+            distinct_xy = np.ascontiguousarray(distinct.view(np.float64).reshape(-1, 2))
+        else:
+            distinct_xy, ship_row = flat_ship, np.zeros(flat_ship.shape[0], np.int64)
+        near = self.nearest_sources(distinct_xy)
+        pair_ship = np.broadcast_to(ship_row.reshape((*pad, *lead)), shape).reshape(-1)
         rows = np.searchsorted(self.source_index, near.index)  # back to rows of self._codes
         return (
             np.ascontiguousarray(src), np.ascontiguousarray(rcv), np.ascontiguousarray(z),
-            flat(rows), flat(near.distance_m), flat(near.weight), shape,
+            np.ascontiguousarray(pair_ship, dtype=np.int64), np.ascontiguousarray(rows),
+            np.ascontiguousarray(near.distance_m), np.ascontiguousarray(near.weight), shape,
         )  # fmt: skip
 
     def _kernel_args(self) -> _KernelArgs:
@@ -250,9 +255,9 @@ class GriddedSurrogate:
         self, source_xy: ArrayLike, receiver_xy: ArrayLike, receiver_depth_m: ArrayLike
     ) -> NDArray[np.float64]:
         """TL (dB) ``[..., n_band]`` for ships at ``source_xy`` and receivers at ``receiver_xy``/depth."""
-        src, rcv, z, rows, dist, weight, shape = self._pairs(source_xy, receiver_xy, receiver_depth_m)
+        src, rcv, z, at, rows, dist, weight, shape = self._pairs(source_xy, receiver_xy, receiver_depth_m)
         out = np.empty((src.shape[0], self.bands.index.size))
-        pair_tl(*self._kernel_args(), src, rcv, z, rows, dist, weight, out)
+        pair_tl(*self._kernel_args(), src, rcv, z, at, rows, dist, weight, out, n_blocks(src.shape[0]))
         return out.reshape((*shape, self.bands.index.size))
 
     def received_power(
@@ -270,9 +275,9 @@ class GriddedSurrogate:
         c = np.ascontiguousarray(np.asarray(band_power, dtype=float).reshape(-1))
         if c.size != self.bands.index.size:
             raise MuteError(f"band_power needs {self.bands.index.size} values, got {c.size}")
-        src, rcv, z, rows, dist, weight, shape = self._pairs(source_xy, receiver_xy, receiver_depth_m)
+        src, rcv, z, at, rows, dist, weight, shape = self._pairs(source_xy, receiver_xy, receiver_depth_m)
         out = np.empty(src.shape[0])
-        pair_power(*self._kernel_args(), src, rcv, z, rows, dist, weight, c, out)
+        pair_power(*self._kernel_args(), src, rcv, z, at, rows, dist, weight, c, out, n_blocks(src.shape[0]))
         return out.reshape(shape)
 
     def tl_db_numpy(

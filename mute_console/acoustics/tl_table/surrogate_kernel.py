@@ -8,6 +8,19 @@ compiled loop over pairs, without the ``[n, 8, band]`` temporaries of an array v
 and, for :func:`pair_power`, sums the band intensities with per-band weights directly
 (the speed tables need ``sum_b c_b 10^(-TL_b / 10)`` only, not the band TL).
 
+Far lookups are remembered per (table source, receiver) with their weighted band sum
+``sum_b c_b 10^(-TL_b / 10)`` and their smallest band intensity: a pair whose sources are all
+far from it (the common case: a ship moving past a whale) then costs a few scalar operations
+per source instead of a pass over the bands. The result is the band-by-band one re-associated
+(the cap floor cannot bind, which the smallest band intensity proves; otherwise the pair takes
+the band-by-band path), so the two agree to rounding.
+
+The ship-side arrays (nearest table source rows, distances, weights) are given once per
+distinct ship position and each pair names its ship's row (``at``).
+
+Both kernels split the pairs into blocks run in parallel (``numba.prange``), each block with
+its own memo, so the result does not depend on the number of threads.
+
 Arithmetic is float64 throughout (the table holds int16 codes of ``quantum`` dB).
 """
 
@@ -30,7 +43,12 @@ _LN10_10 = math.log(10.0) / 10.0
 
 
 _MEMO_SLOTS = 4
-"""Far lookups remembered per kernel call (a pair uses ``k`` = 2 table sources)."""
+"""Far lookups remembered per block of pairs (a pair uses ``k`` = 2 table sources)."""
+
+_BLOCK_PAIRS = 2048
+"""Smallest block of pairs a thread takes (each block starts with an empty memo)."""
+_BLOCKS_PER_THREAD = 8
+"""Blocks per thread at most (load balance against memo restarts)."""
 
 
 @nb.njit(cache=True)
@@ -39,16 +57,22 @@ def _memo_arrays(
 ) -> tuple[
     NDArray[np.int64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]
 ]:
-    """Empty far-lookup memo: source rows (+ cursor), keys (x, y, depth), weights, TL, intensity."""
+    """Empty far-lookup memo: source rows (+ cursor), keys (x, y, depth), then per slot the water
+    weight, band sum ``sum_b c_b I_b`` and smallest band intensity (columns 0-2), TL and intensity."""
     memo_s = np.full(_MEMO_SLOTS + 1, -1, np.int64)
     memo_s[_MEMO_SLOTS] = 0
     return (
         memo_s,
         np.zeros((_MEMO_SLOTS, 3)),
-        np.zeros(_MEMO_SLOTS),
+        np.zeros((_MEMO_SLOTS, 3)),
         np.zeros((_MEMO_SLOTS, n_band)),
         np.zeros((_MEMO_SLOTS, n_band)),
     )
+
+
+def n_blocks(n: int) -> int:
+    """Blocks the ``n`` pairs are split into for the kernels (at least one)."""
+    return max(1, min(n // _BLOCK_PAIRS, _BLOCKS_PER_THREAD * nb.get_num_threads()))
 
 
 @nb.njit(cache=True, inline="always")
@@ -90,7 +114,7 @@ def _bracket(x: float, grid: NDArray[np.float64]) -> tuple[int, int, float]:
     return i, i1, w
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _lookup(
     codes: NDArray[np.int16],
     water: NDArray[np.float64],
@@ -156,6 +180,53 @@ def _lookup(
     return wsum
 
 
+@nb.njit(cache=True)
+def _memo_fill(
+    codes: NDArray[np.int16],
+    water: NDArray[np.float64],
+    radial_end: NDArray[np.float64],
+    log_r: NDArray[np.float64],
+    r_min: float,
+    r_max: float,
+    n_bearing: int,
+    n_depth: int,
+    quantum: float,
+    s: int,
+    r: float,
+    dx: float,
+    dy: float,
+    iz: int,
+    iz1: int,
+    wz: float,
+    band_power: NDArray[np.float64],
+    slot: int,
+    memo_w: NDArray[np.float64],
+    memo_tl: NDArray[np.float64],
+    memo_i: NDArray[np.float64],
+) -> None:
+    """The far lookup of source row ``s`` at the receiver (range ``r``, offset ``dx``, ``dy`` m) into
+    memo ``slot``: water weight, band sum with ``band_power``, smallest intensity, TL, intensity."""
+    geo = memo_tl[slot]
+    w = 0.0
+    if r <= r_max + 1e-3:
+        bearing = math.degrees(math.atan2(dx, dy)) % 360.0
+        w = _lookup(
+            codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth,
+            s, r, bearing, iz, iz1, wz, quantum, geo,
+        )  # fmt: skip
+    memo_w[slot, 0] = w
+    if w > 0.0:
+        inten = memo_i[slot]
+        p = 0.0
+        low = math.inf
+        for b in range(geo.size):
+            inten[b] = math.exp(-_LN10_10 * geo[b])
+            p += band_power[b] * inten[b]
+            low = min(low, inten[b])
+        memo_w[slot, 1] = p
+        memo_w[slot, 2] = low
+
+
 @nb.njit(cache=True, inline="always")
 def _pair_intensity(
     codes: NDArray[np.int16],
@@ -176,6 +247,8 @@ def _pair_intensity(
     rows: NDArray[np.int64],
     dist: NDArray[np.float64],
     weight: NDArray[np.float64],
+    band_power: NDArray[np.float64],
+    floor: float,
     acc: NDArray[np.float64],
     tr: NDArray[np.float64],
     memo_s: NDArray[np.int64],
@@ -183,12 +256,15 @@ def _pair_intensity(
     memo_w: NDArray[np.float64],
     memo_tl: NDArray[np.float64],
     memo_i: NDArray[np.float64],
-) -> float:
-    """Source-weighted band intensity ``sum_k f_k 10^(-TL_k / 10)`` into ``acc``; returns ``sum_k f_k``.
+) -> tuple[float, float]:
+    """Source-weighted band intensity of one pair: ``(sum_k f_k, P)``.
 
-    Far lookups (source row, receiver position and depth) are kept in the ``memo_*`` arrays
-    (:func:`_memo_arrays`): consecutive pairs that share a receiver and a table source (a ship
-    moving past a whale) reuse them exactly.
+    ``P >= 0``: every source is far and no band can fall below ``floor`` after the blend, so
+    ``P = sum_b band_power_b acc_b / sum_k f_k`` was formed from the memo's band sums and ``acc``
+    is not written. ``P < 0``: ``acc`` holds ``sum_k f_k 10^(-TL_k / 10)`` per band (the caller
+    divides by ``sum_k f_k``). Far lookups (source row, receiver position and depth) are kept in
+    the ``memo_*`` arrays (:func:`_memo_arrays`): consecutive pairs that share a receiver and a
+    table source (a ship moving past a whale) reuse them exactly.
     """
     nf = acc.size
     n_depth = depths.size
@@ -196,11 +272,40 @@ def _pair_intensity(
     iz, iz1, wz = _bracket(zc, depths)
     dxs, dys = rx - sx, ry - sy
     r_ship = math.sqrt(dxs * dxs + dys * dys)
+    n_k = rows.size
+    all_far = True
+    for k in range(n_k):
+        sep = dist[k]
+        if (r_ship - NEAR_START * sep) / ((NEAR_END - NEAR_START) * sep + 1e-9) < 1.0:
+            all_far = False
+    if all_far:  # scalar path: band sums from the memo
+        wsum, p, low = 0.0, 0.0, 0.0
+        for k in range(n_k):
+            s = rows[k]
+            dx, dy = rx - source_xy[s, 0], ry - source_xy[s, 1]
+            r = math.sqrt(dx * dx + dy * dy)
+            slot, hit = _memo_slot(memo_s, memo_key, s, rx, ry, z)
+            if not hit:
+                _memo_fill(
+                    codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth, quantum,
+                    s, r, dx, dy, iz, iz1, wz, band_power, slot, memo_w, memo_tl, memo_i,
+                )  # fmt: skip
+            if memo_w[slot, 0] > 0.0:
+                f = weight[k]
+                wsum += f
+                ratio = max(r_ship, r_min) / max(r, r_min)
+                fc = f / (ratio * math.sqrt(ratio))  # f 10^(-15 log10(ratio) / 10)
+                p += fc * memo_w[slot, 1]
+                low += fc * memo_w[slot, 2]
+        if wsum <= MIN_WATER_WEIGHT:
+            return wsum, 0.0
+        if low >= floor * wsum:
+            return wsum, p / wsum
     bearing_ship = -1.0  # computed when a near lookup needs it
     for b in range(nf):
         acc[b] = 0.0
     wsum = 0.0
-    for k in range(rows.size):
+    for k in range(n_k):
         s = rows[k]
         dx, dy = rx - source_xy[s, 0], ry - source_xy[s, 1]
         r = math.sqrt(dx * dx + dy * dy)
@@ -212,20 +317,11 @@ def _pair_intensity(
         if a > 0.0:
             slot, hit = _memo_slot(memo_s, memo_key, s, rx, ry, z)
             if not hit:
-                geo = memo_tl[slot]
-                w = 0.0
-                if r <= r_max + 1e-3:
-                    bearing = math.degrees(math.atan2(dx, dy)) % 360.0
-                    w = _lookup(
-                        codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth,
-                        s, r, bearing, iz, iz1, wz, quantum, geo,
-                    )  # fmt: skip
-                memo_w[slot] = w
-                if w > 0.0:
-                    inten = memo_i[slot]
-                    for b in range(nf):
-                        inten[b] = math.exp(-_LN10_10 * geo[b])
-            w_geo = memo_w[slot]
+                _memo_fill(
+                    codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth, quantum,
+                    s, r, dx, dy, iz, iz1, wz, band_power, slot, memo_w, memo_tl, memo_i,
+                )  # fmt: skip
+            w_geo = memo_w[slot, 0]
         w_tr = 0.0
         if a < 1.0:
             if bearing_ship < 0.0:
@@ -253,10 +349,55 @@ def _pair_intensity(
         else:
             for b in range(nf):
                 acc[b] += f * math.exp(-_LN10_10 * tr[b])
-    return wsum
+    return wsum, -1.0
 
 
 @nb.njit(cache=True)
+def _tl_block(
+    codes: NDArray[np.int16],
+    water: NDArray[np.float64],
+    radial_end: NDArray[np.float64],
+    source_xy: NDArray[np.float64],
+    log_r: NDArray[np.float64],
+    depths: NDArray[np.float64],
+    r_min: float,
+    r_max: float,
+    n_bearing: int,
+    quantum: float,
+    cap: float,
+    ship: NDArray[np.float64],
+    rcv: NDArray[np.float64],
+    z: NDArray[np.float64],
+    at: NDArray[np.int64],
+    rows: NDArray[np.int64],
+    dist: NDArray[np.float64],
+    weight: NDArray[np.float64],
+    out: NDArray[np.float64],
+    first: int,
+    stop: int,
+) -> None:
+    """:func:`pair_tl` for pairs ``first .. stop - 1``, with a memo of its own."""
+    nf = out.shape[1]
+    acc = np.empty(nf)
+    tr = np.empty(nf)
+    none = np.zeros(nf)  # no band weights: the band-by-band path
+    memo_s, memo_key, memo_w, memo_tl, memo_i = _memo_arrays(nf)
+    for i in range(first, stop):
+        wsum, _ = _pair_intensity(
+            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum,
+            ship[i, 0], ship[i, 1], rcv[i, 0], rcv[i, 1], z[i], rows[at[i]], dist[at[i]], weight[at[i]], none,
+            math.inf, acc, tr, memo_s, memo_key, memo_w, memo_tl, memo_i,
+        )  # fmt: skip
+        if wsum > MIN_WATER_WEIGHT:
+            for b in range(nf):
+                mi = max(acc[b] / wsum, 1e-300)
+                out[i, b] = min(-10.0 * math.log10(mi), cap)
+        else:
+            for b in range(nf):
+                out[i, b] = cap
+
+
+@nb.njit(cache=True, parallel=True)
 def pair_tl(
     codes: NDArray[np.int16],
     water: NDArray[np.float64],
@@ -272,32 +413,77 @@ def pair_tl(
     ship: NDArray[np.float64],
     rcv: NDArray[np.float64],
     z: NDArray[np.float64],
+    at: NDArray[np.int64],
     rows: NDArray[np.int64],
     dist: NDArray[np.float64],
     weight: NDArray[np.float64],
     out: NDArray[np.float64],
+    n_blocks: int,
 ) -> None:
-    """Band TL (dB) of every pair into ``out`` ``[n, band]`` (the cap where no source hears)."""
-    nf = out.shape[1]
-    acc = np.empty(nf)
-    tr = np.empty(nf)
-    memo_s, memo_key, memo_w, memo_tl, memo_i = _memo_arrays(nf)
-    for i in range(ship.shape[0]):
-        wsum = _pair_intensity(
-            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum,
-            ship[i, 0], ship[i, 1], rcv[i, 0], rcv[i, 1], z[i], rows[i], dist[i], weight[i], acc, tr,
-            memo_s, memo_key, memo_w, memo_tl, memo_i,
+    """Band TL (dB) of every pair into ``out`` ``[n, band]`` (the cap where no source hears), in
+    ``n_blocks`` parallel blocks (:func:`n_blocks`)."""
+    n = ship.shape[0]
+    for blk in nb.prange(n_blocks):
+        _tl_block(
+            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum, cap,
+            ship, rcv, z, at, rows, dist, weight, out, blk * n // n_blocks, (blk + 1) * n // n_blocks,
         )  # fmt: skip
-        if wsum > MIN_WATER_WEIGHT:
-            for b in range(nf):
-                mi = max(acc[b] / wsum, 1e-300)
-                out[i, b] = min(-10.0 * math.log10(mi), cap)
-        else:
-            for b in range(nf):
-                out[i, b] = cap
 
 
 @nb.njit(cache=True)
+def _power_block(
+    codes: NDArray[np.int16],
+    water: NDArray[np.float64],
+    radial_end: NDArray[np.float64],
+    source_xy: NDArray[np.float64],
+    log_r: NDArray[np.float64],
+    depths: NDArray[np.float64],
+    r_min: float,
+    r_max: float,
+    n_bearing: int,
+    quantum: float,
+    cap: float,
+    ship: NDArray[np.float64],
+    rcv: NDArray[np.float64],
+    z: NDArray[np.float64],
+    at: NDArray[np.int64],
+    rows: NDArray[np.int64],
+    dist: NDArray[np.float64],
+    weight: NDArray[np.float64],
+    band_power: NDArray[np.float64],
+    out: NDArray[np.float64],
+    first: int,
+    stop: int,
+) -> None:
+    """:func:`pair_power` for pairs ``first .. stop - 1``, with a memo of its own."""
+    nf = band_power.size
+    acc = np.empty(nf)
+    tr = np.empty(nf)
+    memo_s, memo_key, memo_w, memo_tl, memo_i = _memo_arrays(nf)
+    floor = 10.0 ** (-cap / 10.0)  # the intensity of the cap: TL never exceeds it
+    total_floor = 0.0
+    for b in range(nf):
+        total_floor += band_power[b] * floor
+    for i in range(first, stop):
+        wsum, p = _pair_intensity(
+            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum,
+            ship[i, 0], ship[i, 1], rcv[i, 0], rcv[i, 1], z[i], rows[at[i]], dist[at[i]], weight[at[i]],
+            band_power,
+            floor, acc, tr, memo_s, memo_key, memo_w, memo_tl, memo_i,
+        )  # fmt: skip
+        if wsum <= MIN_WATER_WEIGHT:
+            out[i] = total_floor
+        elif p >= 0.0:
+            out[i] = p
+        else:
+            p = 0.0
+            inv = 1.0 / wsum
+            for b in range(nf):
+                p += band_power[b] * max(acc[b] * inv, floor)
+            out[i] = p
+
+
+@nb.njit(cache=True, parallel=True)
 def pair_power(
     codes: NDArray[np.int16],
     water: NDArray[np.float64],
@@ -313,32 +499,19 @@ def pair_power(
     ship: NDArray[np.float64],
     rcv: NDArray[np.float64],
     z: NDArray[np.float64],
+    at: NDArray[np.int64],
     rows: NDArray[np.int64],
     dist: NDArray[np.float64],
     weight: NDArray[np.float64],
     band_power: NDArray[np.float64],
     out: NDArray[np.float64],
+    n_blocks: int,
 ) -> None:
-    """``sum_b band_power_b 10^(-TL_b / 10)`` of every pair into ``out`` ``[n]``; TL as :func:`pair_tl`."""
-    nf = band_power.size
-    acc = np.empty(nf)
-    tr = np.empty(nf)
-    memo_s, memo_key, memo_w, memo_tl, memo_i = _memo_arrays(nf)
-    floor = 10.0 ** (-cap / 10.0)  # the intensity of the cap: TL never exceeds it
-    total_floor = 0.0
-    for b in range(nf):
-        total_floor += band_power[b] * floor
-    for i in range(ship.shape[0]):
-        wsum = _pair_intensity(
-            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum,
-            ship[i, 0], ship[i, 1], rcv[i, 0], rcv[i, 1], z[i], rows[i], dist[i], weight[i], acc, tr,
-            memo_s, memo_key, memo_w, memo_tl, memo_i,
+    """``sum_b band_power_b 10^(-TL_b / 10)`` of every pair into ``out`` ``[n]``; TL as :func:`pair_tl`;
+    ``n_blocks`` as there."""
+    n = ship.shape[0]
+    for blk in nb.prange(n_blocks):
+        _power_block(
+            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum, cap,
+            ship, rcv, z, at, rows, dist, weight, band_power, out, blk * n // n_blocks, (blk + 1) * n // n_blocks,
         )  # fmt: skip
-        if wsum > MIN_WATER_WEIGHT:
-            p = 0.0
-            inv = 1.0 / wsum
-            for b in range(nf):
-                p += band_power[b] * max(acc[b] * inv, floor)
-            out[i] = p
-        else:
-            out[i] = total_floor

@@ -248,7 +248,8 @@ def test_kernel_blocks_and_the_memo_path_match_the_reference(surrogate: GriddedS
     xy = surrogate.source_xy
     a, b = xy[0], xy[min(3, xy.shape[0] - 1)]
     ship = a + np.linspace(0.0, 1.0, 3000)[:, None] * (b - a + 1.0)  # 3000 positions along a line
-    rcv = np.array([a + [2500.0, 1800.0], b + [-3000.0, 500.0], 0.5 * (a + b) + [200.0, -150.0]])
+    offsets = np.array([[2500.0, 1800.0], [-3000.0, 500.0], [200.0, -150.0]])
+    rcv = np.stack([a, b, 0.5 * (a + b)]) + offsets
     z = np.array([1.0, 12.0, 40.0])
     band_power = 10.0 ** np.linspace(14.0, 18.0, surrogate.bands.index.size)
     s, r, zz = ship[None, :, :], rcv[:, None, :], z[:, None]
@@ -259,7 +260,8 @@ def test_kernel_blocks_and_the_memo_path_match_the_reference(surrogate: GriddedS
     outs = []
     for blocks in (1, 7):
         out = np.empty(src.shape[0])
-        pair_power(*surrogate._kernel_args(), src, rcv_f, z_f, at, rows, dist, weight, band_power, out, blocks)
+        args = (src, rcv_f, z_f, at, rows, dist, weight, band_power, out, blocks)
+        pair_power(*surrogate._kernel_args(), *args)
         outs.append(out)
     np.testing.assert_allclose(outs[0], outs[1], rtol=1e-13)
     np.testing.assert_allclose(outs[0], power.ravel(), rtol=1e-13)

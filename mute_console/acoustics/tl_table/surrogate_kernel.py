@@ -511,7 +511,8 @@ def pair_power(
     ``n_blocks`` as there."""
     n = ship.shape[0]
     for blk in nb.prange(n_blocks):
+        first, stop = blk * n // n_blocks, (blk + 1) * n // n_blocks
         _power_block(
             codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum, cap,
-            ship, rcv, z, at, rows, dist, weight, band_power, out, blk * n // n_blocks, (blk + 1) * n // n_blocks,
+            ship, rcv, z, at, rows, dist, weight, band_power, out, first, stop,
         )  # fmt: skip

@@ -38,6 +38,7 @@ always complete.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.metadata
 import json
@@ -128,8 +129,11 @@ def _utc(timestamp: float) -> str:
     return datetime.fromtimestamp(timestamp, UTC).isoformat(timespec="seconds")
 
 
+@functools.cache
 def code_fingerprint() -> str:
-    """SHA-256 (16 hex) of the TL-computing code's syntax trees, docstrings/comments/formatting ignored."""
+    """SHA-256 (16 hex) of the TL-computing code's syntax trees, docstrings/comments/formatting ignored.
+
+    Once per process: the code that computes TL here is the code imported at start."""
     return source_fingerprint(python_files(PROJECT_ROOT, CODE_FILES), PROJECT_ROOT)[:16]
 
 

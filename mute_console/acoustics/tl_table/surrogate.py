@@ -55,9 +55,9 @@ TL is clipped to the cap. :meth:`GriddedSurrogate.tl_db` and
 (:mod:`.surrogate_kernel`, numba); the nearest sources are found once per ship
 position before broadcasting against the receivers. :meth:`GriddedSurrogate.tl_db_numpy`
 is the same method as array code (chunks of :attr:`GriddedSurrogate.chunk` pairs), the
-reference the kernel is checked against. The whole table is decoded once, float32
-``[source, bearing, depth, range, band]``, and kept as its int16 codes (about 277 MB
-for the default table).
+reference the kernel is checked against. The whole table is decoded once by a compiled
+pass (:func:`~.surrogate_kernel.decode_codes`) into int16 codes ``[source, bearing, depth,
+range, band]`` with the cap and the depth fill applied (about 277 MB for the default table).
 """
 
 from __future__ import annotations
@@ -72,8 +72,15 @@ from scipy.spatial import cKDTree
 
 from mute_console.acoustics.bands import BandSet
 from mute_console.acoustics.pairs import broadcast_pairs
+from mute_console.acoustics.tl_table.records import TL_FILL, TL_NO_FIELD
 from mute_console.acoustics.tl_table.store import StaleAction, TLTable, load_tl_table
-from mute_console.acoustics.tl_table.surrogate_kernel import n_blocks, pair_power, pair_tl
+from mute_console.acoustics.tl_table.surrogate_kernel import (
+    decode_codes,
+    max_finite_code,
+    n_blocks,
+    pair_power,
+    pair_tl,
+)
 from mute_console.errors import MuteError
 
 DEFAULT_CAP_DB = 200.0
@@ -157,41 +164,29 @@ class GriddedSurrogate:
         if nb > 1 and not np.allclose(np.diff(self.bearings_deg), 360.0 / nb):
             raise MuteError("the surrogate needs evenly spaced radial bearings from 0 deg")
 
-        # [source, bearing, band, depth, range] -> [source, bearing, depth, range, band]
-        # Decode source by source into one [source, bearing, depth, range, band] float32 array
-        # (cap and depth fill are done in float, then stored back as int16 codes).
+        # Stored [source, bearing, band, depth, range] codes -> [source, bearing, depth, range, band]
+        # codes with the cap and the depth fill applied (surrogate_kernel.decode_codes), kept as int16
+        # (TL = code x quantum, exact: the table is quantised): half the memory of float32 and half
+        # the bytes per gather, the cost of a lookup.
         nf, nz, nr = self.bands.index.size, self.depths_m.size, self.ranges_m.size
-        tl = np.empty((use.size, nb, nz, nr, nf), np.float32)
-        max_finite = -np.inf
         try:
-            for row, i in enumerate(use):
-                tl[row] = table.tl_db(int(i)).transpose(0, 2, 3, 1)
-                finite = np.isfinite(tl[row])
-                if finite.any():
-                    max_finite = max(max_finite, float(tl[row][finite].max()))
+            raw = table.tl_codes()
         finally:
             table.close()  # everything is in memory now; a later tl_db() reopens the file
-        self.cap_db = float(max(DEFAULT_CAP_DB, max_finite) if cap_db is None else cap_db)
-        depth_index = np.arange(nz, dtype=np.int64)[None, :, None, None]
-        for row in range(use.size):  # per source, to bound the temporaries (not a loop over pairs)
-            t = tl[row]  # [bearing, depth, range, band], a view
-            t[np.isposinf(t)] = self.cap_db
-            nan = np.isnan(t)
-            if nan.any():  # below the seabed: the deepest valid depth (forward fill along depth)
-                idx = np.where(nan, 0, depth_index)
-                np.maximum.accumulate(idx, axis=1, out=idx)
-                np.copyto(t, np.take_along_axis(t, idx, axis=1), where=nan)
-                t[np.isnan(t)] = self.cap_db  # beyond the radial end, or no valid depth at all
-            beyond = self.ranges_m[None, :] > self.radial_end_m[row][:, None] + 1e-3  # [bearing, range]
-            t[np.broadcast_to(beyond[:, None, :, None], t.shape)] = self.cap_db
-        # per grid cell (flat [source, bearing, depth, range]): 1 where every band hears the ship
-        self._water = np.all(tl < self.cap_db, axis=-1).reshape(-1).astype(np.float64)
-        # Kept as the table's int16 codes (TL = code x quantum, exact: the table is quantised):
-        # half the memory of float32 and half the bytes per gather, the cost of a lookup.
+        raw = np.ascontiguousarray(raw[use] if use.size != raw.shape[0] else raw)
         self._quantum = np.float32(table.settings.tl_quantum_db)
-        self._codes = np.clip(np.rint(tl / self._quantum), -32768, 32767).astype(np.int16)
+        top = max_finite_code(raw, int(TL_FILL), int(TL_NO_FIELD))
+        max_finite = float(np.float32(top) * self._quantum) if top > int(TL_FILL) else -np.inf
+        self.cap_db = float(max(DEFAULT_CAP_DB, max_finite) if cap_db is None else cap_db)
+        self._codes = np.empty((use.size, nb, nz, nr, nf), np.int16)
         self._codes2d = self._codes.reshape(-1, nf)  # [cell, band], the kernel's view
-        del tl
+        # per grid cell (flat [source, bearing, depth, range]): 1 where every band hears the ship
+        self._water = np.empty(self._codes2d.shape[0])
+        decode_codes(
+            raw, int(TL_FILL), int(TL_NO_FIELD), self._quantum, self.cap_db, self.ranges_m,
+            self.radial_end_m, self._codes2d, self._water,
+        )  # fmt: skip
+        del raw
 
     # ----------------------------------------------------------- sources
     def nearest_sources(self, source_xy: ArrayLike) -> NearestSources:

@@ -516,3 +516,70 @@ def pair_power(
             codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum, cap,
             ship, rcv, z, at, rows, dist, weight, band_power, out, first, stop,
         )  # fmt: skip
+
+
+# ------------------------------------------------------------------ decoding the table
+
+
+@nb.njit(cache=True)
+def max_finite_code(raw: NDArray[np.int16], fill: int, no_field: int) -> int:
+    """The largest code of ``raw`` that is neither ``fill`` (NaN) nor ``no_field`` (+inf); -32768 if none."""
+    best = -32768
+    flat = raw.reshape(-1)
+    for i in range(flat.size):
+        c = flat[i]
+        if c != fill and c != no_field and c > best:
+            best = c
+    return best
+
+
+@nb.njit(cache=True, parallel=True)
+def decode_codes(
+    raw: NDArray[np.int16],
+    fill: int,
+    no_field: int,
+    quantum: np.float32,
+    cap: float,
+    ranges: NDArray[np.float64],
+    radial_end: NDArray[np.float64],
+    codes: NDArray[np.int16],
+    water: NDArray[np.float64],
+) -> None:
+    """Stored codes ``raw`` ``[source, bearing, band, depth, range]`` -> the surrogate's ``codes``
+    ``[source, bearing, depth, range, band]`` and ``water`` ``[source, bearing, depth, range]`` (flat).
+
+    As float32 TL (``code x quantum``): +inf (``no_field``) becomes the cap; NaN (``fill``, below
+    the seabed) takes the TL of the deepest valid depth above it at that (bearing, band, range), or
+    the cap when there is none; ranges beyond the radial's end get the cap. The result is stored
+    back as codes (``rint(TL / quantum)``); ``water`` is 1 where every band's TL is below the cap.
+    """
+    n_s, n_b, n_f, n_z, n_r = raw.shape
+    cap32 = np.float32(cap)
+    for s in nb.prange(n_s):
+        for ib in range(n_b):
+            end = radial_end[s, ib] + 1e-3
+            base = ((s * n_b + ib) * n_z) * n_r  # cell index of (s, ib, depth 0, range 0)
+            for iz in range(n_z):
+                for ir in range(n_r):
+                    water[base + iz * n_r + ir] = 1.0
+            for f in range(n_f):
+                for ir in range(n_r):
+                    beyond = ranges[ir] > end
+                    last = np.float32(np.nan)  # TL of the deepest valid depth so far
+                    for iz in range(n_z):
+                        c = raw[s, ib, f, iz, ir]
+                        if c == fill:
+                            v = last if not math.isnan(last) else cap32
+                        elif c == no_field:
+                            v = cap32
+                            last = v
+                        else:
+                            v = np.float32(c) * quantum
+                            last = v
+                        if beyond:
+                            v = cap32
+                        cell = base + iz * n_r + ir
+                        if not v < cap:
+                            water[cell] = 0.0
+                        q = np.rint(v / quantum)
+                        codes[cell, f] = np.int16(min(max(q, -32768.0), 32767.0))

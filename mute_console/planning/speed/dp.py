@@ -210,7 +210,55 @@ def _leg_lattice(
     return np.ascontiguousarray(fine), o, fr, factor
 
 
+_MIN_CELL_BLOCK = 256
+"""Fewest cells per block of a parallel backward step (each cell is computed on its own: blocks only
+split the work, two per thread)."""
+
+
 @nb.njit(cache=True, fastmath=True)
+def _leg_step_block(
+    fine: NDArray[np.float64],
+    o: NDArray[np.intp],
+    fr: NDArray[np.float64],
+    factor: NDArray[np.float64],
+    first_next: int,
+    value: NDArray[np.float64],
+    best: NDArray[np.intp],
+    out: NDArray[np.float64],
+    lo: int,
+    hi: int,
+    acc: NDArray[np.float64],
+) -> None:
+    """:func:`_leg_step` for cells ``lo .. hi - 1`` (``acc``: scratch of at least ``hi - lo``)."""
+    n_k, n_steps = o.shape
+    n_value = value.size
+    for c in range(lo, hi):
+        out[c] = np.inf
+        best[c] = 0
+    for j in range(n_steps):  # contiguous runs of cells: the inner loops vectorise
+        c0 = max(lo, -(j + first_next))  # cells whose next cell lies inside ``value``
+        c1 = min(hi, n_value - (j + first_next))
+        if c1 <= c0:
+            continue
+        for c in range(c0 - lo, c1 - lo):
+            acc[c] = 0.0
+        for k in range(n_k):
+            off = o[k, j]
+            f = fr[k, j]
+            row = fine[k]
+            for c in range(c0, c1):
+                x = row[c + off]
+                acc[c - lo] += x + f * (row[c + off + 1] - x)
+        fj = factor[j]
+        shift = j + first_next
+        for c in range(c0, c1):
+            total = acc[c - lo] * fj + value[c + shift]
+            if total < out[c]:
+                out[c] = total
+                best[c] = j
+
+
+@nb.njit(cache=True, parallel=True)
 def _leg_step(
     fine: NDArray[np.float64],
     o: NDArray[np.intp],
@@ -220,36 +268,21 @@ def _leg_step(
     value: NDArray[np.float64],
     best: NDArray[np.intp],
     out: NDArray[np.float64],
+    n_threads: int,
 ) -> None:
     """One backward DP step: for every cell ``c`` (row of ``out``) the step ``j`` minimising
     leg cost (:func:`leg_costs`, from ``fine``/``o``/``fr``/``factor``) + ``value[c + j + first_next]``
-    (``first_next``: offset of ``value``'s first cell for step 0; steps landing outside get inf)."""
-    n_k, n_steps = o.shape
+    (``first_next``: offset of ``value``'s first cell for step 0; steps landing outside get inf).
+    Blocks of cells run in parallel (two per thread of ``n_threads``); every cell's answer is computed
+    alone, so it does not depend on the number of threads."""
     n_rows = out.size
-    n_value = value.size
-    out[:] = np.inf
-    best[:] = 0
-    acc = np.empty(n_rows)
-    for j in range(n_steps):  # contiguous runs of cells: the inner loops vectorise
-        c0 = max(0, -(j + first_next))  # cells whose next cell lies inside ``value``
-        c1 = min(n_rows, n_value - (j + first_next))
-        if c1 <= c0:
-            continue
-        acc[c0:c1] = 0.0
-        for k in range(n_k):
-            off = o[k, j]
-            f = fr[k, j]
-            row = fine[k]
-            for c in range(c0, c1):
-                x = row[c + off]
-                acc[c] += x + f * (row[c + off + 1] - x)
-        fj = factor[j]
-        shift = j + first_next
-        for c in range(c0, c1):
-            total = acc[c] * fj + value[c + shift]
-            if total < out[c]:
-                out[c] = total
-                best[c] = j
+    size = max(_MIN_CELL_BLOCK, (n_rows + 2 * n_threads - 1) // (2 * n_threads))
+    n_blocks = (n_rows + size - 1) // size
+    for blk in nb.prange(n_blocks):
+        lo = blk * size
+        hi = min(n_rows, lo + size)
+        acc = np.empty(hi - lo)
+        _leg_step_block(fine, o, fr, factor, first_next, value, best, out, lo, hi, acc)
 
 
 def dp_pass(
@@ -273,7 +306,7 @@ def dp_pass(
         fine, o, fr, factor = _leg_lattice(problem, lat, table, i, lo, hi)
         best = np.empty(hi - lo + 1, dtype=np.intp)
         new_value = np.empty(hi - lo + 1)
-        _leg_step(fine, o, fr, factor, lo + lat.step_min - v_lo, value, best, new_value)
+        _leg_step(fine, o, fr, factor, lo + lat.step_min - v_lo, value, best, new_value, nb.get_num_threads())
         policy[i] = best
         value = new_value
         v_lo = lo

@@ -198,16 +198,37 @@ def _leg_lattice(
     o = np.floor(offset + 1e-12).astype(np.intp)
     fr = np.clip(offset - o, 0.0, 1.0)
     span = int(o.max()) + 2
-    x = np.arange(lo, hi + span)  # lattice points needed
-    u = x[None, :] / lat.refine - problem.window_start[rows][:, None]  # table coordinate, (K, Lx)
-    u = np.clip(u, 0.0, problem.window - 1)
-    i0 = np.minimum(u.astype(np.intp), problem.window - 2)
-    t_rows = table[rows]  # (K, window)
-    t0 = np.take_along_axis(t_rows, i0, axis=1)
-    fine = t0 + (np.take_along_axis(t_rows, i0 + 1, axis=1) - t0) * (u - i0)  # (K, Lx)
+    fine = np.empty((K, hi + span - lo))  # lattice points lo .. hi + span - 1
+    _resample_rows(table, leg * K, problem.window_start[rows], lo, lat.refine, fine)
     speeds = lat.speeds_kn(steps, problem.dt_s)
     factor = (speeds / problem.v_ref_kn) ** problem.speed_exponent * (problem.dt_s / K)
-    return np.ascontiguousarray(fine), o, fr, factor
+    return fine, o, fr, factor
+
+
+@nb.njit(cache=True)
+def _resample_rows(
+    table: NDArray[np.float64],
+    row0: int,
+    first: NDArray[np.intp],
+    lo: int,
+    refine: int,
+    fine: NDArray[np.float64],
+) -> None:
+    """Rows ``row0 .. row0 + K - 1`` of ``table`` (m, window), whose first nodes are ``first`` (K,),
+    linearly interpolated at lattice points ``lo, lo + 1, ...`` (``refine`` per node) into ``fine``
+    (K, Lx); lattice points outside a row's window take its end values."""
+    n_k, n_x = fine.shape
+    window = table.shape[1]
+    for k in range(n_k):
+        row = table[row0 + k]
+        start = first[k]
+        out = fine[k]
+        for x in range(n_x):
+            u = (lo + x) / refine - start  # table coordinate
+            u = min(max(u, 0.0), window - 1.0)
+            i0 = min(int(u), window - 2)
+            t0 = row[i0]
+            out[x] = t0 + (row[i0 + 1] - t0) * (u - i0)
 
 
 _MIN_CELL_BLOCK = 256
@@ -235,27 +256,32 @@ def _leg_step_block(
     for c in range(lo, hi):
         out[c] = np.inf
         best[c] = 0
-    for j in range(n_steps):  # contiguous runs of cells: the inner loops vectorise
+    for j in range(n_steps):
         c0 = max(lo, -(j + first_next))  # cells whose next cell lies inside ``value``
         c1 = min(hi, n_value - (j + first_next))
         if c1 <= c0:
             continue
-        for c in range(c0 - lo, c1 - lo):
-            acc[c] = 0.0
-        for k in range(n_k):
+        n = c1 - c0
+        run = acc[:n]
+        run[:] = 0.0
+        for k in range(n_k):  # slices indexed from 0: the inner loops vectorise
             off = o[k, j]
             f = fr[k, j]
-            row = fine[k]
-            for c in range(c0, c1):
-                x = row[c + off]
-                acc[c - lo] += x + f * (row[c + off + 1] - x)
+            x0 = fine[k, c0 + off : c0 + off + n]
+            x1 = fine[k, c0 + off + 1 : c0 + off + 1 + n]
+            for i in range(n):
+                x = x0[i]
+                run[i] += x + f * (x1[i] - x)
         fj = factor[j]
         shift = j + first_next
-        for c in range(c0, c1):
-            total = acc[c - lo] * fj + value[c + shift]
-            if total < out[c]:
-                out[c] = total
-                best[c] = j
+        nxt = value[c0 + shift : c0 + shift + n]
+        cost = out[c0:c1]
+        arg = best[c0:c1]
+        for i in range(n):
+            total = run[i] * fj + nxt[i]
+            if total < cost[i]:
+                cost[i] = total
+                arg[i] = j
 
 
 @nb.njit(cache=True, parallel=True)

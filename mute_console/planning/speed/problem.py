@@ -208,7 +208,11 @@ class SpeedProblem:
     ``tables_from`` (a problem over the same route, whales, field, ship, sample
     times and grid: see :meth:`table_key`), sliced from its tables where they cover
     this problem's windows (a change of speed bounds within the old ones); the
-    sliced values are the same numbers. While the tables build, ``on_progress(fraction)``
+    sliced values are the same numbers. With other sample times (another ETA) over the
+    same route, field and ship, and whales from the same clock (positions the linear
+    interpolation of ``tables_from``'s in time), the tables are resampled in time from its
+    tables where both bracketing rows cover a cell and computed elsewhere
+    (:attr:`tables_interpolated` says how much). While the tables build, ``on_progress(fraction)``
     is told before each chunk of pairs and ``cancelled()`` is asked (true raises
     :class:`SpeedTablesCancelled`).
     """
@@ -279,7 +283,10 @@ class SpeedProblem:
         self.grid_step_m = length / n_grid
         self.n_grid = n_grid
         self.tables_reused = False
-        """True when the tables were sliced from ``tables_from`` rather than built."""
+        """True when the tables were sliced or resampled from ``tables_from`` rather than built."""
+        self.tables_interpolated = 0.0
+        """Fraction of table cells interpolated in time from ``tables_from``'s (another ETA; 0: all
+        computed from the field)."""
         self._build_tables(tables_from, cancelled, on_progress)
         self.table = TableInfo(
             grid_step_m=self.grid_step_m,
@@ -301,18 +308,26 @@ class SpeedProblem:
         hi = np.minimum(vhi * local_t_s, length - vlo * rest) + tol
         return np.clip(lo, 0.0, length), np.clip(hi, 0.0, length)
 
-    def table_key(self) -> str:
-        """Content hash of everything the tables depend on except the speed bounds and tolerance."""
+    def _model_key(self) -> str:
+        """Content hash of what the tables depend on besides the sample times and the whales: route,
+        field, source model, ship, weighting, substeps and grid."""
         import hashlib
 
-        h = hashlib.sha256()
-        wxy, wz = self.whales(self.sample_times_s)
-        for arr in (self.route.xy_m, self.sample_times_s, np.asarray(wxy, float), np.asarray(wz, float)):
-            h.update(np.ascontiguousarray(arr).tobytes())
+        h = hashlib.sha256(np.ascontiguousarray(self.route.xy_m).tobytes())
         fp = getattr(self.field, "fingerprint", None)
         field_id = fp() if callable(fp) else f"{self.field.name}:{id(self.field)}"
         key = (field_id, self.source.model, self.ship_class, self.length_m, self.weighting)
         h.update(repr((*key, self.substeps, self.grid_step_m)).encode())
+        return h.hexdigest()[:24]
+
+    def table_key(self) -> str:
+        """Content hash of everything the tables depend on except the speed bounds and tolerance."""
+        import hashlib
+
+        h = hashlib.sha256(self._model_key().encode())
+        wxy, wz = self.whales(self.sample_times_s)
+        for arr in (self.sample_times_s, np.asarray(wxy, float), np.asarray(wz, float)):
+            h.update(np.ascontiguousarray(arr).tobytes())
         return h.hexdigest()[:24]
 
     def _slice_tables(self, other: SpeedProblem, first: NDArray[np.intp], width: int) -> bool:
@@ -328,6 +343,76 @@ class SpeedProblem:
         self.weighting_band_db: NDArray[np.float64] = other.weighting_band_db
         self._set_power(np.take_along_axis(other._power, cols[None, :, :], axis=2))
         self.tables_reused = True
+        self.tables_interpolated = other.tables_interpolated
+        return True
+
+    def _resample_tables(
+        self,
+        other: SpeedProblem,
+        cancelled: Callable[[], bool] | None,
+        on_progress: Callable[[float], None] | None,
+    ) -> bool:
+        """Take this problem's tables from ``other``'s at other sample times (another ETA); True if done.
+
+        Only where the whales here are, at every sample time, the linear interpolation of ``other``'s
+        at the two bracketing sample times of ``other`` (the same whale clock, resampled): a cell
+        whose ship node lies inside both bracketing rows' windows takes the linear interpolation of
+        those rows in time; every other cell (sample times outside ``other``'s, window beyond its
+        windows) is computed from the field. ``other`` must hold computed (not interpolated) tables.
+        """
+        if other.tables_interpolated or other._model_key() != self._model_key():
+            return False
+        t_old, t_new = other.sample_times_s, self.sample_times_s
+        if t_old.size < 2:
+            return False
+        a = np.clip(np.searchsorted(t_old, t_new, side="right") - 1, 0, t_old.size - 2)
+        phi = (t_new - t_old[a]) / (t_old[a + 1] - t_old[a])
+        inside = (phi >= 0.0) & (phi <= 1.0)
+        old_xy, old_z = (np.asarray(q, dtype=float) for q in other.whales(t_old))
+        new_xy, new_z = (np.asarray(q, dtype=float) for q in self.whales(t_new))
+        if old_xy.shape[0] != new_xy.shape[0]:
+            return False
+        lerp_xy = old_xy[:, a] * (1.0 - phi)[None, :, None] + old_xy[:, a + 1] * phi[None, :, None]
+        lerp_z = old_z[:, a] * (1.0 - phi)[None, :] + old_z[:, a + 1] * phi[None, :]
+        same = np.all(np.abs(lerp_xy - new_xy) <= 1e-6, axis=(0, 2)) & np.all(
+            np.abs(lerp_z - new_z) <= 1e-6, axis=0
+        )
+        inside &= same
+        if not inside.any():
+            return False
+        self.n_whales = other.n_whales
+        self.sl0_band_db = other.sl0_band_db
+        self.weighting_band_db = other.weighting_band_db
+        width, m = self.window, t_new.size
+        nodes = self.window_start[:, None] + np.arange(width)[None, :]  # (m, width)
+        ua = nodes - other.window_start[a][:, None]
+        ub = nodes - other.window_start[a + 1][:, None]
+        cover = inside[:, None] & (ua >= 0) & (ua < other.window) & (ub >= 0) & (ub < other.window)
+        power = np.empty((self.n_whales, m, width))
+        rows, cols = np.nonzero(cover)
+        f = phi[rows]
+        power[:, rows, cols] = (
+            other._power[:, a[rows], ua[rows, cols]] * (1.0 - f)
+            + other._power[:, a[rows] + 1, ub[rows, cols]] * f
+        )
+        rows, cols = np.nonzero(~cover)
+        if rows.size:
+            ship_xy = self.route.point_at(nodes[rows, cols] * self.grid_step_m)  # (n_cell, 2)
+            lin = 10.0 ** ((self.sl0_band_db + self.weighting_band_db) / 10.0)
+            step = max(1, self.chunk_pairs // self.n_whales)
+            for c0 in range(0, rows.size, step):
+                if cancelled is not None and cancelled():
+                    raise SpeedTablesCancelled("speed tables cancelled")
+                if on_progress is not None:
+                    on_progress(c0 / rows.size)
+                sl = slice(c0, c0 + step)
+                r = rows[sl]
+                power[:, r, cols[sl]] = received_power(
+                    self.field, ship_xy[None, sl], new_xy[:, r], new_z[:, r], lin
+                )  # (W, n_cell)
+        self._set_power(power)
+        self.tables_reused = True
+        self.tables_interpolated = float(cover.mean())
         return True
 
     def _build_tables(
@@ -348,7 +433,10 @@ class SpeedProblem:
         """First grid node of each sample's window, (m,)."""
         m = self.sample_times_s.size
         self._row0 = (np.arange(m) * width).astype(np.intp)
-        if tables_from is not None and self._slice_tables(tables_from, self.window_start, width):
+        if tables_from is not None and (
+            self._slice_tables(tables_from, self.window_start, width)
+            or self._resample_tables(tables_from, cancelled, on_progress)
+        ):
             return
         nodes = self.window_start[:, None] + np.arange(width)[None, :]  # (m, width)
         ship_xy = self.route.point_at(nodes * g)  # (m, width, 2)

@@ -14,8 +14,11 @@ per case, with every baseline measured in the same run (the machine is shared an
   previous code) on a sample of the same pairs, their ratio, and the largest difference of the
   received power on that sample (dB; bounds the change of J_s);
 * target 1, what-if replans from that plan (``plan_scenario(..., reuse=plan)``): ETA + 0.5 h
-  with the DP and with the GA, and the top speed 1 kn lower with the DP (speed tables
-  sliced, not rebuilt); wall time against the full plan's, and the GA - DP gap;
+  with the DP and with the GA (speed tables resampled in time from the plan's, whales the
+  plan's own), and the top speed 1 kn lower with the DP (speed tables sliced, not rebuilt);
+  wall time against the full plan's, and the GA - DP gap; and what the resampling changes: the
+  ETA + 0.5 h DP what-if again with its tables computed from the field, and the difference of
+  the two plans' J_s (exact exposures of the same whales);
 * a profile summary: the top functions (cumulative time) of the what-if replan by cProfile.
 
 Usage: ``python bench/bench_plan.py [--cases C1M2 ...] [--tl auto|analytic|bellhop]
@@ -39,7 +42,7 @@ import numpy as np
 from mute_console.acoustics.tl_field import field_by_name
 from mute_console.console.replan import WhatIf, scenario_with
 from mute_console.data.environment import load_environment
-from mute_console.planning.plan import SUBSTEPS, plan_scenario
+from mute_console.planning.plan import SUBSTEPS, forget_recent_problems, plan_scenario
 from mute_console.planning.speed import optimise_speeds, speed_problem_for_scenario
 from mute_console.planning.speed.problem import SpeedProblem
 from mute_console.scenario import load_scenario
@@ -97,14 +100,33 @@ def bench_what_if(scenario: Any, env: Any, field: Any, plan: Any) -> dict[str, A
         sc = scenario_with(scenario, what_if)
         t = time.perf_counter()
         new = plan_scenario(sc, env, field, reuse=plan)
-        rows[name] = {
-            "wall_s": time.perf_counter() - t,
-            "j_s_db": new.speed.j_s_db,
-            "stages_s": {k: v for k, v in new.timings_s.items() if k != "total_s"},
-            "route_kept": new.route is plan.route,
-        }
+        rows[name] = _what_if_row(new, plan, time.perf_counter() - t)
     rows["ga_minus_dp_db"] = rows["eta_plus_0.5h_ga"]["j_s_db"] - rows["eta_plus_0.5h_dp"]["j_s_db"]
+    # the same ETA what-if with tables computed from the field (nothing kept to resample from)
+    forget_recent_problems()
+    sc = scenario_with(scenario, WhatIf(eta_h=later, optimizer="dp"))
+    t = time.perf_counter()
+    exact = plan_scenario(sc, env, field, reuse=plan)
+    rows["eta_plus_0.5h_dp_computed_tables"] = _what_if_row(exact, plan, time.perf_counter() - t)
+    rows["resampling_change_j_s_db"] = (
+        rows["eta_plus_0.5h_dp"]["exposure_j_s_db"]
+        - rows["eta_plus_0.5h_dp_computed_tables"]["exposure_j_s_db"]
+    )
     return rows
+
+
+def _what_if_row(new: Any, plan: Any, wall_s: float) -> dict[str, Any]:
+    return {
+        "wall_s": wall_s,
+        "j_s_db": new.speed.j_s_db,
+        "exposure_j_s_db": new.optimal_exposure.j_s_db,
+        "stages_s": {k: v for k, v in new.timings_s.items() if k != "total_s"},
+        "route_kept": new.route is plan.route,
+        "tables_reused": bool(new.speed.info.get("tables_reused")),
+        "tables_interpolated": float(new.speed.info.get("tables_interpolated", 0.0)),
+        "dp_passes": new.speed.info.get("passes"),
+        "ga_generations": new.speed.info.get("generations"),
+    }
 
 
 def profile_what_if(scenario: Any, env: Any, field: Any, plan: Any, top: int = 12) -> str:
@@ -213,16 +235,26 @@ def main() -> None:
             )
         print(line)
         w = r["what_if"]
-        for k in ("eta_plus_0.5h_dp", "eta_plus_0.5h_ga", "vmax_minus_1kn_dp"):
+        for k in (
+            "eta_plus_0.5h_dp",
+            "eta_plus_0.5h_ga",
+            "vmax_minus_1kn_dp",
+            "eta_plus_0.5h_dp_computed_tables",
+        ):
             v = w[k]
             st = ", ".join(f"{a.removesuffix('_s')} {b:.1f}" for a, b in v["stages_s"].items())
             print(
                 f"  what-if {k} (target 1: DP <= 2 s, GA <= 5 s): {v['wall_s']:.1f} s "
                 f"(full plan {r['wall_s']:.1f} s, x{r['wall_s'] / v['wall_s']:.1f}); "
-                f"J_s {v['j_s_db']:.3f} dB; "
-                f"route kept {v['route_kept']}; {st}"
+                f"J_s {v['j_s_db']:.3f} dB (exposure {v['exposure_j_s_db']:.3f}); "
+                f"route kept {v['route_kept']}, "
+                f"tables reused {v['tables_reused']} ({v['tables_interpolated']:.0%} interpolated); {st}"
             )
         print(f"  what-if ETA + 0.5 h: GA - DP {w['ga_minus_dp_db']:+.3f} dB (goal <= 0.1)")
+        print(
+            f"  what-if ETA + 0.5 h, tables resampled in time minus computed: "
+            f"{w['resampling_change_j_s_db']:+.4f} dB of J_s (limit 0.01 unless documented)"
+        )
         print("  profile of a DP what-if replan (cProfile, cumulative):")
         print("\n".join("    " + ln for ln in r["profile_what_if"].splitlines()))
 

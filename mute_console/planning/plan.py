@@ -8,7 +8,7 @@ whales, computed with the same models.
 
 from __future__ import annotations
 
-import hashlib
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -55,6 +55,14 @@ class Plan:
     whales: WhaleTracks
     field_name: str
     timings_s: dict[str, float] = field(default_factory=dict)
+    whale_clock: WhaleTracks | None = None
+    """The simulated tracks ``whales`` were taken from (a what-if resamples them at its own sample
+    times, extended when it sails longer); None: ``whales`` themselves."""
+
+    @property
+    def clock(self) -> WhaleTracks:
+        """The whales' simulated tracks (:attr:`whale_clock`, else :attr:`whales`)."""
+        return self.whale_clock if self.whale_clock is not None else self.whales
 
     @property
     def delta_j_s_db(self) -> float:
@@ -168,16 +176,72 @@ def speeds_only_change(before: Scenario, after: Scenario) -> bool:
     return a == b
 
 
-_RECENT: dict[str, SpeedProblem] = {}
-"""The last speed problems planned in this process (at most :data:`RECENT_PROBLEMS`), by the content
-hash of their route and sample times: tables to reuse."""
-RECENT_PROBLEMS = 2
+_RECENT: list[SpeedProblem] = []
+"""The last speed problems planned in this process (at most :data:`RECENT_PROBLEMS`, most recent
+last): tables to reuse."""
+RECENT_PROBLEMS = 3
+
+WHALE_CLOCK_MARGIN_H = 1.0
+"""A what-if that sails beyond its plan's whale tracks extends them this far past its ETA (h)."""
 
 
-def _problem_hash(route_xy: np.ndarray, sample_times_s: np.ndarray) -> str:
-    h = hashlib.sha256(np.ascontiguousarray(route_xy, dtype=float).tobytes())
-    h.update(np.ascontiguousarray(sample_times_s, dtype=float).tobytes())
-    return h.hexdigest()[:24]
+def forget_recent_problems() -> None:
+    """Drop the speed problems kept for reuse (the next plan computes its tables)."""
+    _RECENT.clear()
+
+
+def _tables_source(route_xy: np.ndarray, sample_times_s: np.ndarray) -> SpeedProblem | None:
+    """The recent speed problem to take tables from: one over the same route and sample times (its
+    tables can be sliced), else the one over the same route with computed tables and the widest
+    speed bounds (the widest windows to resample in time; the latest of equals);
+    :class:`SpeedProblem` checks that the content matches."""
+    same_route = [
+        p
+        for p in reversed(_RECENT)
+        if p.route.xy_m.shape == np.shape(route_xy) and np.array_equal(p.route.xy_m, route_xy)
+    ]
+    for p in same_route:
+        if p.sample_times_s.shape == sample_times_s.shape and np.array_equal(
+            p.sample_times_s, sample_times_s
+        ):
+            return p
+    computed = [p for p in same_route if p.tables_interpolated == 0.0]
+    return max(computed, key=lambda p: p.speed_max_kn - p.speed_min_kn, default=None)
+
+
+def _remember(problem: SpeedProblem) -> None:
+    if problem in _RECENT:
+        _RECENT.remove(problem)
+    _RECENT.append(problem)
+    while len(_RECENT) > RECENT_PROBLEMS:
+        # drop the oldest, but keep the latest problem with computed tables while another is held
+        computed = [p for p in _RECENT if p.tables_interpolated == 0.0]
+        keep = computed[-1] if computed else None
+        victim = next(p for p in _RECENT if p is not keep)
+        _RECENT.remove(victim)
+
+
+def what_if_whales(
+    reuse: Plan, scenario: Scenario, env: Environment, times_s: np.ndarray
+) -> tuple[WhaleTracks, WhaleTracks]:
+    """The whales of a what-if on ``reuse``: ``(at times_s, their clock)``.
+
+    The plan's own simulated tracks, resampled at the what-if's sample times ``times_s`` (s), so the
+    what-if is judged against the same whales as the plan on screen (as the ETA trade-off does). A
+    what-if that sails beyond the tracks' end simulates them again on the same clock extended at its
+    step to :data:`WHALE_CLOCK_MARGIN_H` past the new end (same seed: the first part is the same).
+    """
+    clock = reuse.clock
+    t = np.asarray(clock.times_s, dtype=float)
+    if t.size >= 2 and t[-1] < float(times_s[-1]) - 1e-6:
+        step = float(t[-1] - t[-2])
+        extra = math.ceil((float(times_s[-1]) + WHALE_CLOCK_MARGIN_H * 3600.0 - t[-1]) / step - 1e-9)
+        longer = whales_for_scenario(scenario, env, np.r_[t, t[-1] + step * np.arange(1, extra + 1)])
+        if not np.allclose(longer.xy_m[:, : t.size], clock.xy_m, rtol=0.0, atol=1e-6):
+            fresh = whales_for_scenario(scenario, env, times_s)  # another whale model: start afresh
+            return fresh, fresh
+        clock = longer
+    return clock.at_times(times_s), clock
 
 
 def plan_scenario(
@@ -209,11 +273,12 @@ def plan_scenario(
 
     ``reuse`` (a what-if): a previous plan. When ``scenario`` differs from its scenario only in
     the ETA, the speed bounds or the optimiser (:func:`speeds_only_change`), its route is kept
-    (the question is about the speed profile over the chosen route), its whale tracks are
-    kept when the sample times are the same, its speeds warm-start the optimiser, and the speed
-    tables are sliced from the last speed problem of this process when their content hash
-    (route, whales, sample times, field, ship) matches and its windows cover the new bounds'.
-    Otherwise ``reuse`` is ignored.
+    (the question is about the speed profile over the chosen route), its whales are kept (its
+    simulated tracks, resampled at new sample times: :func:`what_if_whales`), its speeds
+    warm-start the optimiser, and the speed tables come from a recent speed problem of this
+    process over the same route: sliced when the sample times are the same and its windows cover
+    the new bounds', resampled in time from its computed tables otherwise (another ETA; see
+    :class:`SpeedProblem`). Otherwise ``reuse`` is ignored.
 
     ``read_ais`` reads the AIS file of a baseline of kind ``ais`` (``mute_console.io.ais.read_ais``).
 
@@ -247,23 +312,25 @@ def plan_scenario(
         t_w = np.asarray(scenario_whales.times_s)
         if t_w.shape != samples.times_s.shape or not np.allclose(t_w, samples.times_s, rtol=0.0, atol=1e-6):
             raise ValueError("scenario_whales must be sampled at the baseline's exposure sample times")
-        whales = scenario_whales
+        whales = clock = scenario_whales
     elif (
         what_if
         and reuse is not None
         and reuse.whales.times_s.shape == samples.times_s.shape
         and np.array_equal(reuse.whales.times_s, samples.times_s)
     ):
-        whales = reuse.whales
+        whales, clock = reuse.whales, reuse.clock
+    elif what_if and reuse is not None and reuse.clock.times_s.size >= 2:
+        whales, clock = what_if_whales(reuse, scenario, env, samples.times_s)
     else:
-        whales = whales_for_scenario(scenario, env, samples.times_s)
+        whales = clock = whales_for_scenario(scenario, env, samples.times_s)
     base_exp = scenario_exposure(scenario, samples, whales, field)
     timings["baseline_s"] = time.perf_counter() - t
     check()
 
     report(0.05, "planning the route (BIT*)" if scenario.voyage.route == "free" else "fixed route")
     t = time.perf_counter()
-    target = whales if objective_whales is None else objective_whales
+    target = clock if objective_whales is None else objective_whales
     route_target = route_whales if route_whales is not None else target
     if route is None:
         route = (
@@ -276,18 +343,15 @@ def plan_scenario(
 
     report(0.25, "building the speed tables")
     t = time.perf_counter()
-    key = _problem_hash(route.waypoints_xy_m, samples.times_s)
     try:
         problem = speed_problem_for_scenario(
             scenario, env, field, route_xy_m=route.waypoints_xy_m, whales=target, substeps=SUBSTEPS,
-            tables_from=_RECENT.pop(key, None), cancelled=cancelled,
+            tables_from=_tables_source(route.waypoints_xy_m, samples.times_s), cancelled=cancelled,
             on_progress=lambda f: report(0.25 + 0.2 * f, f"building the speed tables: {100 * f:.0f} %"),
         )  # fmt: skip
     except SpeedTablesCancelled:
         raise PlanCancelled("replan cancelled") from None
-    _RECENT[key] = problem  # most recent last
-    while len(_RECENT) > RECENT_PROBLEMS:
-        _RECENT.pop(next(iter(_RECENT)))
+    _remember(problem)
     timings["speed_tables_s"] = time.perf_counter() - t
     check()
     initial = reuse.speed.speeds_kn if what_if and reuse is not None else None
@@ -308,6 +372,7 @@ def plan_scenario(
     )  # fmt: skip
     timings["speed_optimise_s"] = time.perf_counter() - t
     speed.info["tables_reused"] = problem.tables_reused
+    speed.info["tables_interpolated"] = problem.tables_interpolated
     speed.info["route_kept"] = what_if
     check()
 
@@ -319,4 +384,7 @@ def plan_scenario(
     opt_exp = scenario_exposure(scenario, opt_samples, whales, field)
     timings["total_s"] = sum(timings.values())
     report(1.0, "done")
-    return Plan(scenario, baseline, base_exp, optimal, opt_exp, route, speed, whales, field.name, timings)
+    return Plan(
+        scenario, baseline, base_exp, optimal, opt_exp, route, speed, whales, field.name, timings,
+        whale_clock=clock if clock is not whales else None,
+    )  # fmt: skip

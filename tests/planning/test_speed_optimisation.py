@@ -457,3 +457,36 @@ def test_segment_mutation_moves_one_run_of_legs_together() -> None:
     untouched = before.copy()
     segment_mutation(untouched, xl, xu, 0.0, 20.0, rng)
     assert np.array_equal(untouched, before)
+
+
+def test_tables_resampled_in_time_for_another_eta() -> None:
+    """Another ETA over the same whale clock: cells inside both bracketing rows' windows are the
+    rows' interpolation in time, the others the field's own numbers; another whale model is built."""
+    lin = _whales3()
+    clock_t = (np.arange(400) + 0.5) * 12.0  # a 12 s whale clock over 80 min
+    xy, z = lin(clock_t)
+    clock = InterpolatedWhales(clock_t, xy, z)
+    base = _problem(clock)
+    later = _problem(clock, eta_h=0.9, tables_from=base)
+    fresh = _problem(clock, eta_h=0.9)
+    assert later.tables_reused and 0.0 < later.tables_interpolated < 1.0 and not fresh.tables_reused
+    # where a cell was computed it is the field's number; elsewhere the lerp in time is close to it
+    t_old, t_new = base.sample_times_s, later.sample_times_s
+    a = np.clip(np.searchsorted(t_old, t_new, side="right") - 1, 0, t_old.size - 2)
+    phi = (t_new - t_old[a]) / (t_old[a + 1] - t_old[a])
+    nodes = later.window_start[:, None] + np.arange(later.window)[None, :]
+    ua = nodes - base.window_start[a][:, None]
+    ub = nodes - base.window_start[a + 1][:, None]
+    inside = (phi >= 0) & (phi <= 1)
+    cover = inside[:, None] & (ua >= 0) & (ua < base.window) & (ub >= 0) & (ub < base.window)
+    assert cover.mean() == pytest.approx(later.tables_interpolated)
+    np.testing.assert_allclose(later._power[:, ~cover], fresh._power[:, ~cover], rtol=1e-12)
+    r, c = np.nonzero(cover)
+    lerp = base._power[:, a[r], ua[r, c]] * (1 - phi[r]) + base._power[:, a[r] + 1, ub[r, c]] * phi[r]
+    np.testing.assert_allclose(later._power[:, r, c], lerp, rtol=1e-12)
+    x = later.constant_speeds()
+    assert abs(float(later.objective(x)[0] - fresh.objective(x)[0])) < 0.01  # dB
+    # a problem over other whales (not the clock's positions) computes its own tables
+    moved = InterpolatedWhales(clock_t, xy + 100.0, z)
+    other = _problem(moved, eta_h=0.9, tables_from=base)
+    assert not other.tables_reused and other.tables_interpolated == 0.0

@@ -33,27 +33,41 @@ def test_what_if_round_trip_keeps_the_route_and_reuses_the_tables() -> None:
     replanner = Replanner(state, env, field)
     first = _plan(replanner, state, base)
 
+    tighter = scenario_with(base, WhatIf(speed_max_kn=base.ship.speed_max_kn - 1.0))
+    second = _plan(replanner, state, tighter)
+    assert second.route is first.route and second.whales is first.whales
+    assert second.speed.info["tables_reused"] and second.speed.info["tables_interpolated"] == 0.0  # sliced
+    assert second.optimal.speeds_kn.max() <= tighter.ship.speed_max_kn + 1e-9
+    # the sliced tables are the numbers a fresh build gives
+    fresh = speed_problem_for_scenario(
+        tighter, env, field, route_xy_m=second.route.waypoints_xy_m, whales=second.whales, substeps=SUBSTEPS
+    )
+    assert not fresh.tables_reused
+    np.testing.assert_allclose(
+        fresh.objective(second.speed.speeds_kn), [second.speed.j_s_db], rtol=0, atol=1e-9
+    )
+
     later = scenario_with(base, WhatIf(eta_h=base.voyage.eta_h + 0.5))
     assert speeds_only_change(base, later) and not speeds_only_change(
         base, scenario_with(base, WhatIf(whale_motion="linear"))
     )
-    second = _plan(replanner, state, later)
-    assert second is not first
-    assert second.route is first.route  # kept, not planned again
-    assert second.speed.info["route_kept"] and not second.speed.info["tables_reused"]  # new sample times
-    assert second.optimal.eta_h == pytest.approx(later.voyage.eta_h)
-    assert "J_s" in state.replan.message and np.isfinite(second.optimal_exposure.j_s_db)
+    third = _plan(replanner, state, later)
+    assert third is not second and third.route is first.route  # kept, not planned again
+    assert third.optimal.eta_h == pytest.approx(later.voyage.eta_h)
+    assert "J_s" in state.replan.message and np.isfinite(third.optimal_exposure.j_s_db)
+    # the same whales, their tracks extended past the old end
+    n = first.whales.times_s.size
+    assert third.clock.times_s[-1] >= third.whales.times_s[-1]
+    np.testing.assert_allclose(third.clock.xy_m[:, :n], first.whales.xy_m, rtol=0, atol=1e-6)
+    # tables resampled in time from the first plan's, cells beyond them computed
+    assert third.speed.info["route_kept"] and third.speed.info["tables_reused"]
+    assert 0.5 < third.speed.info["tables_interpolated"] < 1.0
+    exact = speed_problem_for_scenario(
+        later, env, field, route_xy_m=third.route.waypoints_xy_m, whales=third.clock, substeps=SUBSTEPS
+    )
+    assert abs(float(exact.objective(third.speed.speeds_kn)[0]) - third.speed.j_s_db) < 0.05
 
-    tighter = scenario_with(later, WhatIf(speed_max_kn=later.ship.speed_max_kn - 1.0))
-    third = _plan(replanner, state, tighter)
-    assert third.route is first.route and third.whales is second.whales
-    assert third.speed.info["tables_reused"]  # same sample times, narrower bounds: sliced
-    assert third.optimal.speeds_kn.max() <= tighter.ship.speed_max_kn + 1e-9
-    # the sliced tables are the numbers a fresh build gives
-    fresh = speed_problem_for_scenario(
-        tighter, env, field, route_xy_m=third.route.waypoints_xy_m, whales=third.whales, substeps=SUBSTEPS
-    )
-    assert not fresh.tables_reused
-    np.testing.assert_allclose(
-        fresh.objective(third.speed.speeds_kn), [third.speed.j_s_db], rtol=0, atol=1e-9
-    )
+    earlier = scenario_with(base, WhatIf(eta_h=base.voyage.eta_h - 0.25))
+    fourth = _plan(replanner, state, earlier)
+    assert fourth.clock is third.clock  # within the tracks: nothing simulated
+    assert fourth.speed.info["tables_reused"] and fourth.speed.info["tables_interpolated"] > 0.5

@@ -13,9 +13,12 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+_MIN_BLOCK = 16
+"""Fewest individuals per parallel block of :func:`population_energy`."""
+
 
 @nb.njit(cache=True, fastmath=True)
-def population_energy(
+def _block_energy(
     table: NDArray[np.float64],
     window_start: NDArray[np.float64],
     frac: NDArray[np.float64],
@@ -25,30 +28,26 @@ def population_energy(
     speed_exponent: int,
     sample_dt_s: float,
     out: NDArray[np.float64],
+    first: int,
+    stop: int,
 ) -> None:
-    """Whale energies (uPa^2 s) into ``out`` (pop, n_whale) for ``speeds_kn`` (pop, n_legs) (kn).
-
-    ``table`` (n_sample, window, n_whale): received power at the reference speed ``v_ref_kn`` (kn)
-    (uPa^2) at the grid nodes of each sample's window; ``window_start`` (n_sample,): the window's
-    first node; ``frac`` (K,): substep positions within a leg; ``cells_per_kn``: grid cells per
-    leg per kn; ``speed_exponent``: ``n`` of the speed scaling ``(v / v_ref_kn)^n`` (an ordinary
-    argument: one compiled version serves every exponent); ``sample_dt_s``: dt / K (s). Sample
-    distances outside a window are clamped to it.
-    """
-    pop, n_legs = speeds_kn.shape
+    """:func:`population_energy` for individuals ``first .. stop - 1``."""
+    n_legs = speeds_kn.shape[1]
     n_k = frac.size
     width = table.shape[1]
     n_whale = table.shape[2]
     top = width - 1 - 1e-9
-    start = np.zeros(pop)  # leg start (cells)
+    start = np.zeros(stop - first)  # leg start (cells)
     acc = np.empty(n_whale)
-    out[:, :] = 0.0
-    for i in range(n_legs):  # the leg's K table rows stay in cache while the population passes
+    for p in range(first, stop):
+        for w in range(n_whale):
+            out[p, w] = 0.0
+    for i in range(n_legs):  # the leg's K table rows stay in cache while the block passes
         base = i * n_k
-        for p in range(pop):
+        for p in range(first, stop):
             v = speeds_kn[p, i]
             d = v * cells_per_kn
-            st = start[p]
+            st = start[p - first]
             for w in range(n_whale):
                 acc[w] = 0.0
             for k in range(n_k):
@@ -68,4 +67,36 @@ def population_energy(
                 factor = x**speed_exponent * sample_dt_s
             for w in range(n_whale):
                 out[p, w] += acc[w] * factor
-            start[p] = st + d
+            start[p - first] = st + d
+
+
+@nb.njit(cache=True, parallel=True)
+def population_energy(
+    table: NDArray[np.float64],
+    window_start: NDArray[np.float64],
+    frac: NDArray[np.float64],
+    speeds_kn: NDArray[np.float64],
+    cells_per_kn: float,
+    v_ref_kn: float,
+    speed_exponent: int,
+    sample_dt_s: float,
+    out: NDArray[np.float64],
+    n_threads: int,
+) -> None:
+    """Whale energies (uPa^2 s) into ``out`` (pop, n_whale) for ``speeds_kn`` (pop, n_legs) (kn).
+
+    ``table`` (n_sample, window, n_whale): received power at the reference speed ``v_ref_kn`` (kn)
+    (uPa^2) at the grid nodes of each sample's window; ``window_start`` (n_sample,): the window's
+    first node; ``frac`` (K,): substep positions within a leg; ``cells_per_kn``: grid cells per
+    leg per kn; ``speed_exponent``: ``n`` of the speed scaling ``(v / v_ref_kn)^n`` (an ordinary
+    argument: one compiled version serves every exponent); ``sample_dt_s``: dt / K (s). Sample
+    distances outside a window are clamped to it. The population is split into one block per
+    thread of ``n_threads``; each individual is computed alone, so the answer does not depend on it.
+    """
+    pop = speeds_kn.shape[0]
+    n_blocks = max(1, min(n_threads, pop // _MIN_BLOCK))
+    for b in nb.prange(n_blocks):
+        _block_energy(
+            table, window_start, frac, speeds_kn, cells_per_kn, v_ref_kn, speed_exponent, sample_dt_s, out,
+            b * pop // n_blocks, (b + 1) * pop // n_blocks,
+        )  # fmt: skip

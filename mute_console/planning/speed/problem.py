@@ -48,6 +48,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -531,6 +532,7 @@ class SpeedProblem:
             self.speed_exponent,
             self.dt_s / self.substeps,
             out,
+            nb.get_num_threads(),
         )
         return out
 

@@ -33,11 +33,13 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import math
 import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import numba as nb
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
@@ -276,6 +278,24 @@ class BathymetryGrid:
         """:meth:`is_water_xy` for point(s) in deg N / deg E."""
         x, y = lonlat_to_utm(lon, lat)
         return self.is_water_xy(x, y)
+
+    def sea_at_least(self, x: ArrayLike, y: ArrayLike, depth_m: float) -> NDArray[np.bool_]:
+        """True where UTM point(s) (m) are in a sea cell (:meth:`is_water_xy`) with a bilinear depth
+        (:meth:`depth_xy`) of at least ``depth_m`` (m): the two queries in one compiled pass."""
+        xa = np.ascontiguousarray(x, dtype=float)
+        ya = np.ascontiguousarray(y, dtype=float)
+        shape = xa.shape
+        if ya.shape != shape:
+            shape = np.broadcast_shapes(xa.shape, ya.shape)
+            xa = np.ascontiguousarray(np.broadcast_to(xa, shape))
+            ya = np.ascontiguousarray(np.broadcast_to(ya, shape))
+        xa, ya = xa.reshape(-1), ya.reshape(-1)
+        out = np.empty(xa.size, dtype=np.bool_)
+        _sea_at_least(
+            xa, ya, float(self.x[0]), float(self.y[0]), self.spacing_m, self.extent_xy, self.land,
+            self._depth64, float(depth_m), out,
+        )  # fmt: skip
+        return out.reshape(shape)
 
     def navigable_xy(
         self, x: ArrayLike, y: ArrayLike, draft_m: float, under_keel_clearance_m: float = 0.0
@@ -593,3 +613,44 @@ def load_grid(settings: GridSettings = DEFAULT_GRID, rebuild: bool = False) -> B
     tmp.replace(path)
     grid.cache_path = path
     return grid
+
+
+@nb.njit(cache=True)
+def _sea_at_least(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    x0: float,
+    y0: float,
+    spacing: float,
+    extent: tuple[float, float, float, float],
+    land: NDArray[np.bool_],
+    depth: NDArray[np.float64],
+    min_depth: float,
+    out: NDArray[np.bool_],
+) -> None:
+    """:meth:`BathymetryGrid.sea_at_least` for flat ``x``, ``y`` (m): the nearest cell is sea and the
+    bilinear depth (the same arithmetic as ``depth_xy``) is at least ``min_depth`` (m)."""
+    ny, nx = land.shape
+    for n in range(x.size):
+        xv, yv = x[n], y[n]
+        out[n] = False
+        if not (math.isfinite(xv) and math.isfinite(yv)):
+            continue
+        if not (extent[0] <= xv < extent[1] and extent[2] <= yv < extent[3]):
+            continue
+        fx = (xv - x0) / spacing
+        fy = (yv - y0) / spacing
+        ix = min(max(int(np.rint(fx)), 0), nx - 1)
+        iy = min(max(int(np.rint(fy)), 0), ny - 1)
+        if land[iy, ix] or not (0.0 <= fx <= nx - 1 and 0.0 <= fy <= ny - 1):
+            continue
+        i0 = min(max(math.floor(fx), 0), nx - 2)
+        j0 = min(max(math.floor(fy), 0), ny - 2)
+        tx, ty = fx - i0, fy - j0
+        d = (
+            depth[j0, i0] * (1 - tx) * (1 - ty)
+            + depth[j0, i0 + 1] * tx * (1 - ty)
+            + depth[j0 + 1, i0] * (1 - tx) * ty
+            + depth[j0 + 1, i0 + 1] * tx * ty
+        )
+        out[n] = d >= min_depth

@@ -53,8 +53,7 @@ class Habitat:
 
     # ----------------------------------------------------------------- points
     def _grid_ok(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.bool_]:
-        depth = np.nan_to_num(self.grid.depth_xy(x, y), nan=-1.0)
-        return self.grid.is_water_xy(x, y) & (depth >= self.min_seabed_m)
+        return self.grid.sea_at_least(x, y, self.min_seabed_m)
 
     def valid_points(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.bool_]:
         """True where UTM point(s) (m) are sea, at least ``min_seabed_m`` deep and off every land polygon."""

@@ -100,3 +100,18 @@ def test_radial_depth_profile(env: Environment) -> None:
     prof = env.grid.depth_along_radial(float(x0), float(y0), 90.0, r)  # towards San Juan Island
     assert prof.shape == r.shape
     assert prof[0] > 100.0 and prof[-1] == 0.0
+
+
+def test_sea_at_least_is_the_two_queries_in_one(env: Environment) -> None:
+    """``sea_at_least`` = sea cell and bilinear depth >= the limit, on and off the grid, at NaN too."""
+    g = env.grid
+    rng = np.random.default_rng(3)
+    x0, x1, y0, y1 = g.extent_xy
+    x = rng.uniform(x0 - 500.0, x1 + 500.0, 20_000)
+    y = rng.uniform(y0 - 500.0, y1 + 500.0, 20_000)
+    x[:5] = np.nan
+    x[5:9], y[5:9] = g.x[[0, -1, 3, 7]], g.y[[0, -1, 9, 2]]  # cell centres, grid corners
+    for limit in (0.0, 5.0, 40.0):
+        expected = g.is_water_xy(x, y) & (np.nan_to_num(g.depth_xy(x, y), nan=-1.0) >= limit)
+        np.testing.assert_array_equal(g.sea_at_least(x, y, limit), expected)
+    assert g.sea_at_least(x.reshape(100, 200), y.reshape(100, 200), 5.0).shape == (100, 200)

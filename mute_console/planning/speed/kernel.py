@@ -100,3 +100,37 @@ def population_energy(
             table, window_start, frac, speeds_kn, cells_per_kn, v_ref_kn, speed_exponent, sample_dt_s, out,
             b * pop // n_blocks, (b + 1) * pop // n_blocks,
         )  # fmt: skip
+
+
+@nb.njit(cache=True, parallel=True)
+def lerp_rows_in_time(
+    old: NDArray[np.float64],
+    old_start: NDArray[np.intp],
+    below: NDArray[np.intp],
+    phi: NDArray[np.float64],
+    inside: NDArray[np.bool_],
+    new_start: NDArray[np.intp],
+    out: NDArray[np.float64],
+    cover: NDArray[np.bool_],
+) -> None:
+    """Tables at new sample times from tables ``old`` (n_whale, m_old, window_old) at old ones.
+
+    New row ``r`` lies between old rows ``below[r]`` and ``below[r] + 1`` at fraction ``phi[r]``
+    (usable where ``inside[r]``); its node ``new_start[r] + c`` is covered when both old rows'
+    windows (first nodes ``old_start``) hold it, and then ``out[:, r, c]`` is the linear
+    interpolation of the two rows in time. ``cover`` (m, window) says which cells were written.
+    """
+    n_whale, m, width = out.shape
+    w_old = old.shape[2]
+    for r in nb.prange(m):
+        a = below[r]
+        f = phi[r]
+        for c in range(width):
+            node = new_start[r] + c
+            ua = node - old_start[a]
+            ub = node - old_start[a + 1]
+            ok = inside[r] and 0 <= ua < w_old and 0 <= ub < w_old
+            cover[r, c] = ok
+            if ok:
+                for w in range(n_whale):
+                    out[w, r, c] = old[w, a, ua] * (1.0 - f) + old[w, a + 1, ub] * f

@@ -65,7 +65,7 @@ from mute_console.planning.exposure import (
     voyage_exposure,
 )
 from mute_console.planning.speed.constraints import SpeedConstraints, meets, repair_profile, violations
-from mute_console.planning.speed.kernel import population_energy
+from mute_console.planning.speed.kernel import lerp_rows_in_time, population_energy
 from mute_console.planning.speed.whales import WhaleSource, as_whale_source
 from mute_console.voyage import KN_M_S, NM_M, Voyage
 from mute_console.whales.motion import WhaleTracks
@@ -386,16 +386,11 @@ class SpeedProblem:
         self.weighting_band_db = other.weighting_band_db
         width, m = self.window, t_new.size
         nodes = self.window_start[:, None] + np.arange(width)[None, :]  # (m, width)
-        ua = nodes - other.window_start[a][:, None]
-        ub = nodes - other.window_start[a + 1][:, None]
-        cover = inside[:, None] & (ua >= 0) & (ua < other.window) & (ub >= 0) & (ub < other.window)
         power = np.empty((self.n_whales, m, width))
-        rows, cols = np.nonzero(cover)
-        f = phi[rows]
-        power[:, rows, cols] = (
-            other._power[:, a[rows], ua[rows, cols]] * (1.0 - f)
-            + other._power[:, a[rows] + 1, ub[rows, cols]] * f
-        )
+        cover = np.empty((m, width), dtype=np.bool_)
+        lerp_rows_in_time(
+            other._power, other.window_start, a, phi, inside, self.window_start, power, cover
+        )  # fmt: skip
         rows, cols = np.nonzero(~cover)
         if rows.size:
             ship_xy = self.route.point_at(nodes[rows, cols] * self.grid_step_m)  # (n_cell, 2)

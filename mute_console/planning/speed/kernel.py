@@ -9,6 +9,8 @@ scaled per leg by ``(v / v_ref)^n`` (the source model's speed term).
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 from numpy.typing import NDArray
@@ -134,3 +136,46 @@ def lerp_rows_in_time(
             if ok:
                 for w in range(n_whale):
                     out[w, r, c] = old[w, a, ua] * (1.0 - f) + old[w, a + 1, ub] * f
+
+
+@nb.njit(cache=True, parallel=True)
+def project_rows(
+    v: NDArray[np.float64], total: float, lo: float, hi: float, out: NDArray[np.float64]
+) -> None:
+    """:func:`~.problem.project_speeds` row by row into ``out``: ``clip(v + lam, lo, hi)`` with the
+    ``lam`` that makes each row sum to ``total`` (breakpoints sorted stably, slope and sum
+    accumulated in order; non-finite speeds count as the middle of the bounds)."""
+    pop, n = v.shape
+    for r in nb.prange(pop):
+        x = np.empty(n)
+        for i in range(n):
+            x[i] = v[r, i] if math.isfinite(v[r, i]) else 0.5 * (lo + hi)
+        points = np.empty(2 * n)
+        for i in range(n):
+            points[i] = lo - x[i]  # leg i leaves the lower bound: slope + 1
+            points[n + i] = hi - x[i]  # it reaches the upper bound: slope - 1
+        order = np.argsort(points, kind="mergesort")
+        m = 2 * n
+        b = np.empty(m)
+        slope = np.empty(m)
+        run = 0.0
+        for j in range(m):
+            b[j] = points[order[j]]
+            run += 1.0 if order[j] < n else -1.0
+            slope[j] = run
+        base = n * lo
+        f = np.empty(m)
+        f[0] = base + 0.0
+        acc = 0.0
+        for j in range(1, m):
+            acc += slope[j - 1] * (b[j] - b[j - 1])
+            f[j] = base + acc
+        count = 0
+        for j in range(m):
+            if f[j] <= total:
+                count += 1
+        k = min(max(count - 1, 0), m - 2)
+        s_k = slope[k]
+        lam = b[k] + ((total - f[k]) / max(s_k, 1.0) if s_k > 0 else 0.0)
+        for i in range(n):
+            out[r, i] = min(max(x[i] + lam, lo), hi)

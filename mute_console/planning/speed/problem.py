@@ -65,7 +65,7 @@ from mute_console.planning.exposure import (
     voyage_exposure,
 )
 from mute_console.planning.speed.constraints import SpeedConstraints, meets, repair_profile, violations
-from mute_console.planning.speed.kernel import lerp_rows_in_time, population_energy
+from mute_console.planning.speed.kernel import lerp_rows_in_time, population_energy, project_rows
 from mute_console.planning.speed.whales import WhaleSource, as_whale_source
 from mute_console.voyage import KN_M_S, NM_M, Voyage
 from mute_console.whales.motion import WhaleTracks
@@ -165,20 +165,9 @@ def project_speeds(
     lo, hi = float(speed_min_kn), float(speed_max_kn)
     if not n * lo - 1e-9 <= total_kn <= n * hi + 1e-9:
         raise MuteError(f"cannot reach a speed sum of {total_kn:.3f} kn with {n} legs in [{lo}, {hi}] kn")
-    v = np.where(np.isfinite(v), v, 0.5 * (lo + hi))
-    points = np.concatenate([lo - v, hi - v], axis=1)  # (pop, 2n)
-    events = np.concatenate([np.ones((pop, n)), -np.ones((pop, n))], axis=1)
-    order = np.argsort(points, axis=1, kind="stable")
-    b = np.take_along_axis(points, order, axis=1)
-    slope = np.cumsum(np.take_along_axis(events, order, axis=1), axis=1)  # slope on [b_k, b_k+1]
-    f = n * lo + np.concatenate(
-        [np.zeros((pop, 1)), np.cumsum(slope[:, :-1] * np.diff(b, axis=1), axis=1)], 1
-    )
-    k = np.clip((f <= total_kn).sum(axis=1) - 1, 0, 2 * n - 2)  # last breakpoint with f <= total
-    rows = np.arange(pop)
-    s_k = slope[rows, k]
-    lam = b[rows, k] + np.where(s_k > 0, (total_kn - f[rows, k]) / np.maximum(s_k, 1), 0.0)
-    return np.clip(v + lam[:, None], lo, hi)
+    out = np.empty((pop, n))
+    project_rows(np.ascontiguousarray(v), float(total_kn), lo, hi, out)
+    return out
 
 
 @dataclass(frozen=True)

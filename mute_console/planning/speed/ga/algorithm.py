@@ -71,6 +71,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pymoo.config import Config
@@ -138,12 +139,31 @@ def segment_mutation(
     to_bound = rng.random(rows.size) < 0.5
     upper = rng.random(rows.size) < 0.5
     step = (xu[0] - xl[0]) / (eta_m + 1.0) * rng.uniform(-1.0, 1.0, size=rows.size)
-    for k, row in enumerate(rows):
-        legs = slice(int(starts[k]), min(n_legs, int(starts[k] + lengths[k])))
-        if to_bound[k]:
-            Y[row, legs] = xu[legs] if upper[k] else xl[legs]
-        else:
-            Y[row, legs] = np.clip(Y[row, legs] + step[k], xl[legs], xu[legs])
+    _apply_segments(Y, rows, starts, lengths, to_bound, upper, step, xl, xu)
+
+
+@nb.njit(cache=True)
+def _apply_segments(
+    Y: NDArray[np.float64],
+    rows: NDArray[np.intp],
+    starts: NDArray[np.int64],
+    lengths: NDArray[np.int64],
+    to_bound: NDArray[np.bool_],
+    upper: NDArray[np.bool_],
+    step: NDArray[np.float64],
+    xl: NDArray[np.float64],
+    xu: NDArray[np.float64],
+) -> None:
+    """The moves drawn by :func:`segment_mutation`, applied in place (row ``rows[k]``: legs
+    ``starts[k] .. starts[k] + lengths[k] - 1``, to a bound or shifted by ``step[k]`` and clipped)."""
+    n_legs = Y.shape[1]
+    for k in range(rows.size):
+        row = rows[k]
+        for leg in range(starts[k], min(n_legs, starts[k] + lengths[k])):
+            if to_bound[k]:
+                Y[row, leg] = xu[leg] if upper[k] else xl[leg]
+            else:
+                Y[row, leg] = min(max(Y[row, leg] + step[k], xl[leg]), xu[leg])
 
 
 class SpeedGA(Algorithm):

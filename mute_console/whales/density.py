@@ -26,16 +26,17 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.model_selection import GridSearchCV, GroupKFold
-from sklearn.neighbors import KernelDensity
 
 from mute_console.data.sightings import Sightings
 from mute_console.errors import MuteError
 from mute_console.paths import cache_dir
+
+if TYPE_CHECKING:  # scikit-learn loads in seconds: imported where a density is fitted
+    from sklearn.neighbors import KernelDensity
 
 log = logging.getLogger(__name__)
 
@@ -77,6 +78,8 @@ class WhaleDensity:
     _origin: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        from sklearn.neighbors import KernelDensity
+
         self._origin = self.points_xy.mean(axis=0)
         self._kde = KernelDensity(kernel="gaussian", bandwidth=self.bandwidth_m).fit(
             self.points_xy - self._origin
@@ -173,6 +176,9 @@ def _read_cache(path: Path, bandwidths: NDArray[np.float64]) -> tuple[float, NDA
 def _cross_validate(
     xy: NDArray[np.float64], groups: NDArray[np.int64], bandwidths: NDArray[np.float64], n_folds: int
 ) -> tuple[float, NDArray[np.float64]]:
+    from sklearn.model_selection import GridSearchCV, GroupKFold
+    from sklearn.neighbors import KernelDensity
+
     search = GridSearchCV(
         KernelDensity(kernel="gaussian"),
         {"bandwidth": bandwidths},

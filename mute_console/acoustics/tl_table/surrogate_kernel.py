@@ -521,7 +521,7 @@ def pair_power(
 # ------------------------------------------------------------------ decoding the table
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def max_finite_code(raw: NDArray[np.int16], fill: int, no_field: int) -> int:
     """The largest code of ``raw`` that is neither ``fill`` (NaN) nor ``no_field`` (+inf); -32768 if none."""
     best = -32768
@@ -533,7 +533,7 @@ def max_finite_code(raw: NDArray[np.int16], fill: int, no_field: int) -> int:
     return best
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def decode_codes(
     raw: NDArray[np.int16],
     fill: int,

@@ -11,6 +11,8 @@
 * :func:`plot_route`: cost raster, route and centreline.
 """
 
+from typing import Any
+
 from mute_console.planning.route.bitstar import (
     DEFAULT_BATCHES,
     DEFAULT_LENGTH_WEIGHT,
@@ -24,7 +26,6 @@ from mute_console.planning.route.bitstar import (
     shortcut_path,
     split_sections,
 )
-from mute_console.planning.route.figure import plot_route
 from mute_console.planning.route.raster import (
     DEFAULT_CELL_M,
     DEFAULT_MAX_TIMES,
@@ -64,3 +65,12 @@ __all__ = [
     "shortcut_path",
     "split_sections",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """``plot_route`` loads matplotlib, so it is imported when first asked for."""
+    if name == "plot_route":
+        from mute_console.planning.route.figure import plot_route
+
+        return plot_route
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -65,7 +65,7 @@ def main() -> None:
         scenario = load_scenario(SCENARIOS_DIR / f"{case}.yaml")
         t0 = time.perf_counter()
         plan = plan_scenario(scenario, env, field, optimizer="dp")
-        problem = next(reversed(plan_module._RECENT.values()))  # the plan's own speed problem
+        problem = plan_module._RECENT[-1]  # the plan's own speed problem
         assert np.allclose(problem.route.xy_m[-1], plan.route.waypoints_xy_m[-1])
         row: dict[str, Any] = {
             "plan_s": time.perf_counter() - t0,

@@ -10,7 +10,11 @@ surface.
 
 from __future__ import annotations
 
-import cmocean
+import functools
+import importlib.util
+from pathlib import Path
+
+import matplotlib.colors
 import numpy as np
 import shapely
 import trimesh
@@ -28,11 +32,22 @@ LAND_Z_KM = 0.02
 """Land is drawn this far above the sea surface (km) so it hides the coastal seabed."""
 
 
+@functools.cache
+def deep_colormap() -> matplotlib.colors.Colormap:
+    """cmocean ``deep``, built as ``cmocean.cm.deep`` is (256 levels from its RGB table) but read from
+    the package's data file: importing ``cmocean`` loads ``matplotlib.pyplot``, seconds at start-up."""
+    spec = importlib.util.find_spec("cmocean")
+    if spec is None or spec.origin is None:
+        raise ModuleNotFoundError("cmocean is not installed (the seabed colours come from it)")
+    rgb = np.loadtxt(Path(spec.origin).parent / "rgb" / "deep-rgb.txt")
+    return matplotlib.colors.LinearSegmentedColormap.from_list("mycmap", rgb, N=256)
+
+
 def depth_colours(depth_m: NDArray[np.float64], max_depth_m: float) -> NDArray[np.uint8]:
     """RGBA (uint8) of cmocean ``deep`` for depths 0..``max_depth_m`` (m, square-root stretch), (..., 4)."""
     frac = np.clip(np.sqrt(np.asarray(depth_m, dtype=float) / max(max_depth_m, 1.0)), 0.0, 1.0)
     frac = DEPTH_CMAP_START + (1.0 - DEPTH_CMAP_START) * frac
-    return (np.asarray(cmocean.cm.deep(frac)) * 255).round().astype(np.uint8)
+    return (np.asarray(deep_colormap()(frac)) * 255).round().astype(np.uint8)
 
 
 def bathymetry_arrays(

@@ -260,7 +260,12 @@ def test_no_path_is_a_dash_in_the_table_and_a_grey_marker(plan_page: Any, plan_a
     row = page.locator(f"xpath=//td[normalize-space(text())='{whales.ids[0]}']/ancestor::tr[1]").first
     cells = [c.strip() for c in row.locator("td").all_inner_texts()]
     assert cells[1] == "-" and cells[2] == "-"
-    assert "-207" not in page.content() and "-185" not in page.content()
+    for _ in range(50):  # every panel has redrawn (charts and labels update on their own threads)
+        content = page.content()
+        if "-207" not in content and "-185" not in content:
+            break
+        page.wait_for_timeout(200)
+    assert "-207" not in content and "-185" not in content
     assert tuple(plan_app.scene.whales.markers.batched_colors[0]) == NO_PATH_RGB
     label = next(h for h in plan_app.scene.whales.labels.values() if h.visible and whales.ids[0] in h.text)
     assert f"{whales.ids[0]} no path" in label.text

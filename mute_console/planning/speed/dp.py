@@ -42,11 +42,13 @@ count; no hold and no count: no mode). The lattice step defaults to
 ``DPSettings.constrained_speed_step_kn`` (0.25 kn) and the continuous polish,
 which would break the orders, is skipped.
 
-Coarse to fine (several whales, no operational limits): the majorise-minimise
+Coarse to fine (several whales, no operational limits, no warm start): the majorise-minimise
 first converges on a lattice ``DPSettings.coarse_factor`` (3) times coarser in
 speed, then continues on the fine lattice from those speeds; each fine pass is
 still the exact fine-lattice optimum of its weights, and the loop stops by the
 same rule, so only the number of fine passes changes (``info["coarse_passes"]``).
+A warm start (``initial``, e.g. a what-if from the plan on screen) is already near a fine-lattice
+answer and starts on the fine lattice.
 
 Progress and cancel: ``on_progress(iteration)`` is told each majorise-minimise
 pass (:class:`MMIteration`); ``cancelled()`` is asked before every leg of every
@@ -744,7 +746,8 @@ def optimise_dp(
     else:
         starts = ("constant", "uniform") if s.init == "best" else (s.init,)
     x0 = None if initial is None else np.asarray(initial, dtype=float)
-    coarse = _coarse_lattice(problem, s) if not constrained and problem.n_whales > 1 else None
+    cold = initial is None and not constrained and problem.n_whales > 1
+    coarse = _coarse_lattice(problem, s) if cold else None  # a warm start goes straight to the fine lattice
     runs: list[tuple[NDArray[np.float64], list[MMIteration], str]] = []
     coarse_passes = 0
     for start in starts:

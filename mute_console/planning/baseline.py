@@ -66,11 +66,16 @@ class SpeedProfileShape:
     slow_zones: tuple[SlowZone, ...] = ()
 
     def limit_kn(self, along_nm: float, speed_max_kn: float) -> float:
+        """The speed cap (kn) at ``along_nm`` (NM): the port ramp and every slow zone's (scalar
+        arithmetic, the same numbers as :meth:`SlowZone.limit_kn`)."""
         ramp = self.port_speed_kn + (speed_max_kn - self.port_speed_kn) * along_nm / max(
             self.port_ramp_nm, 1e-9
         )
-        caps = [ramp, *(float(z.limit_kn(along_nm)) for z in self.slow_zones)]
-        return min(caps)
+        cap = ramp
+        for z in self.slow_zones:
+            outside = max(abs(along_nm - z.along_nm) - z.half_width_nm, 0.0)
+            cap = min(cap, z.speed_kn + outside * (40.0 / max(z.ramp_nm, 1e-9)))
+        return cap
 
 
 def _simulate(

@@ -179,7 +179,7 @@ def speeds_only_change(before: Scenario, after: Scenario) -> bool:
 _RECENT: list[SpeedProblem] = []
 """The last speed problems planned in this process (at most :data:`RECENT_PROBLEMS`, most recent
 last): tables to reuse."""
-RECENT_PROBLEMS = 3
+RECENT_PROBLEMS = 2
 
 WHALE_CLOCK_MARGIN_H = 1.0
 """A what-if that sails beyond its plan's whale tracks extends them this far past its ETA (h)."""
@@ -214,9 +214,9 @@ def _remember(problem: SpeedProblem) -> None:
         _RECENT.remove(problem)
     _RECENT.append(problem)
     while len(_RECENT) > RECENT_PROBLEMS:
-        # drop the oldest, but keep the latest problem with computed tables while another is held
-        computed = [p for p in _RECENT if p.tables_interpolated == 0.0]
-        keep = computed[-1] if computed else None
+        # drop the oldest, but keep the one :func:`_tables_source` would resample from
+        computed = [p for p in reversed(_RECENT) if p.tables_interpolated == 0.0]
+        keep = max(computed, key=lambda p: p.speed_max_kn - p.speed_min_kn, default=None)
         victim = next(p for p in _RECENT if p is not keep)
         _RECENT.remove(victim)
 

@@ -15,6 +15,11 @@
 3. **Replan latency.** Replan pressed (``ConsoleSession.replan``) to the new
    plan in the shared state, for C1M2 with DP (``--optimizer ga`` for the
    paper's GA), against a press answered from the plan cache.
+   **What-if round trip** (``--what-if``): the console started as ``make run`` starts it, from
+   a plan in the plan cache, with the viser scene subscribed: the time until its speed tables are
+   prepared in the background, then the ETA changed by +0.5, +0.25 and -0.25 h and Replan
+   pressed (DP), to the new plan published with the scene updated (server side); against, in the
+   same run, the same what-if with nothing prepared (the tables computed from the field).
 4. **Time step on the wire** (``--wire``): bytes, websocket frames and viser
    messages (by type: scene-node and GUI updates) a connected tab receives
    per time step while the slider is dragged (each step as the slider
@@ -364,6 +369,62 @@ def bench_replan(env: Any, field: Any, scenario: Any, optimizer: str, cache_dir:
     }
 
 
+def bench_what_if(env: Any, field: Any, plan: Any, cache_dir: Path) -> dict[str, Any]:
+    """What-if replans (DP) in a console with its scene, started from a cached plan (see docstring)."""
+    from mute_console.planning.plan import forget_recent_problems
+    from scene.app import ConsoleApp
+
+    forget_recent_problems()  # a new console process: nothing planned in it yet
+    session = ConsoleSession(env=env, field=field, plan_cache=PlanCache(cache_dir))
+    session.options.optimizer = "dp"
+    session.open_scenario(plan.scenario, plan=False)
+    app = ConsoleApp(session, port=0)
+    got = threading.Event()
+    session.state.subscribe("plan", lambda _t, p: got.set() if p is not None else None)  # after the scene's
+    t0 = time.perf_counter()
+    session.state.set_plan(plan)
+    session.wait_background()
+    prepare_s = time.perf_counter() - t0
+
+    def press(eta_h: float) -> dict[str, Any]:
+        session.set_constraints(eta_h=round(eta_h, 2))
+        got.clear()
+        t = time.perf_counter()
+        if not session.replan(reason="bench what-if"):
+            raise SystemExit(f"replan refused: {session.state.replan.message}")
+        if not got.wait(600.0):
+            raise SystemExit("what-if replan did not finish")
+        wall = time.perf_counter() - t
+        new = session.state.plan
+        session.wait_background()  # the new plan's own background work is not part of the answer
+        return {
+            "eta_h": round(eta_h, 2),
+            "press_to_scene_s": wall,
+            "j_s_db": new.optimal_exposure.j_s_db,
+            "tables_interpolated": float(new.speed.info.get("tables_interpolated", 0.0)),
+            "stages_s": {k: v for k, v in new.timings_s.items() if k != "total_s"},
+        }
+
+    try:
+        rows = [press(plan.optimal.eta_h + d) for d in (0.5, 0.25, -0.25)]
+        session.state.set_plan(plan)
+        session.wait_background()
+        forget_recent_problems()  # nothing to resample from: the tables are computed
+        computed = press(plan.optimal.eta_h + 0.5)
+    finally:
+        app.close()
+        session.close()
+    worst = max(r["press_to_scene_s"] for r in rows)
+    return {
+        "prepare_s": prepare_s,
+        "what_ifs": rows,
+        "worst_press_to_scene_s": worst,
+        "computed_tables": computed,
+        "ratio_computed_vs_prepared": computed["press_to_scene_s"] / rows[0]["press_to_scene_s"],
+        "change_j_s_db_prepared_vs_computed": rows[0]["j_s_db"] - computed["j_s_db"],
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=str(SCENARIOS_DIR / "C1M2.yaml"))
@@ -371,6 +432,7 @@ def main() -> None:
     parser.add_argument("--tl", default="analytic")
     parser.add_argument("--steps", type=int, default=200, help="scrub steps to time")
     parser.add_argument("--skip-replan", action="store_true")
+    parser.add_argument("--what-if", action="store_true", help="what-if round trips from a cached start")
     parser.add_argument("--skip-scrub", action="store_true", help="skip the scrub and payload parts")
     parser.add_argument("--wire", action="store_true", help="traffic per time step while dragging")
     parser.add_argument("--browser", action="store_true", help="drag the slider in headless Chromium")
@@ -427,6 +489,9 @@ def main() -> None:
     finally:
         coarse_app.close()
         app.close()
+    if args.what_if:
+        with tempfile.TemporaryDirectory() as tmp:
+            result["what_if"] = bench_what_if(env, field, plan, Path(tmp))
     if not args.skip_replan:
         with tempfile.TemporaryDirectory() as tmp:
             result["replan"] = bench_replan(env, field, scenario, args.optimizer, Path(tmp))
@@ -439,6 +504,17 @@ def main() -> None:
               f"{w['drag_messages_per_step']:.1f} messages per "
               f"step ({w['drag_messages_by_type_per_step']}); release: {w['release_bytes']} bytes, "
               f"{w['release_messages']} messages")  # fmt: skip
+    if "what_if" in result:
+        w = result["what_if"]
+        print(f"what-if from a cached start: tables prepared in the background in {w['prepare_s']:.1f} s")
+        for r in w["what_ifs"]:
+            print(f"  ETA {r['eta_h']:.2f} h: press -> scene {r['press_to_scene_s']:.2f} s (target <= 2 s), "
+                  f"{r['tables_interpolated']:.0%} of the tables resampled, "
+                  f"J_s {r['j_s_db']:.3f} dB")  # fmt: skip
+        c = w["computed_tables"]
+        print(f"  nothing prepared (tables computed), ETA {c['eta_h']:.2f} h: {c['press_to_scene_s']:.2f} s "
+              f"(x{w['ratio_computed_vs_prepared']:.1f} the prepared one); J_s change prepared - computed "
+              f"{w['change_j_s_db_prepared_vs_computed']:+.4f} dB")  # fmt: skip
     if "browser" in result:
         b = result["browser"]
         print(f"browser drag: {b['drag_fps']:.1f} FPS ({b['ratio_drag_vs_idle_fps']:.2f} x idle "

@@ -44,6 +44,7 @@ REPLAN_HOLDER = "the replan"
 """How a replan names itself on :data:`PLANNING` (the names below are what a waiting plan shows)."""
 TRADEOFF_HOLDER = "the ETA trade-off"
 ENSEMBLE_HOLDER = "the whale-draw ensemble"
+PREPARE_HOLDER = "preparing what-ifs"
 
 
 class PlanningLock:

@@ -45,6 +45,7 @@ from mute_console.console.history import PlanHistory
 from mute_console.console.replan import (
     ENSEMBLE_HOLDER,
     PLANNING,
+    PREPARE_HOLDER,
     Optimizer,
     Replanner,
     WhaleMotion,
@@ -149,6 +150,7 @@ class ConsoleSession:
         """Whale draws every plan is evaluated over in the background (0: none): the SEL chart's bands."""
         self._ensemble: tuple[Plan, EnsembleResult] | None = None
         self._closing = threading.Event()
+        self._background: threading.Thread | None = None
         self._replan_label = ""
         self._replan_client: Client = None
         self.state.subscribe("plan", self._on_plan)
@@ -351,8 +353,8 @@ class ConsoleSession:
             self.audit.record(client, "replan", status.state, f"{status.reason}: {status.message}")
 
     def _on_plan(self, _topic: str, plan: Any) -> None:
-        if plan is not None and self.ensemble_draws > 0:
-            self._start_ensemble(plan)
+        if isinstance(plan, Plan):
+            self._start_background(plan)
         if plan is None or self.mode != "plan":
             if plan is not None:
                 self._changed()
@@ -369,61 +371,98 @@ class ConsoleSession:
         self.scrub(t)
         self._changed()
 
-    # ------------------------------------------------------------ ensemble
-    def _start_ensemble(self, plan: Plan) -> None:
-        """Evaluate ``plan`` over :attr:`ensemble_draws` whale draws in a thread; the views follow.
+    # ------------------------------------------------------------ background work on the plan
+    def _start_background(self, plan: Plan) -> None:
+        """In one thread, under the planning lock: keep ``plan``'s speed tables for what-ifs (when
+        it came from the plan cache), then evaluate it over :attr:`ensemble_draws` whale draws.
 
-        Plans the live twin replanned mid-voyage are not evaluated (their past is history)."""
-        from mute_console.planning.ensemble import evaluate_ensemble
-        from mute_console.planning.plan import PlanCancelled
-
-        n = int(self.ensemble_draws)
+        Plans the live twin replanned mid-voyage get neither (their past is history)."""
+        if "replanned_at_s" in plan.timings_s:
+            return
+        prepare = self.mode == "plan"
+        draws = int(self.ensemble_draws)
+        if not prepare and draws <= 0:
+            return
 
         def stale() -> bool:
             return self._closing.is_set() or self.state.plan is not plan
 
-        if "replanned_at_s" in plan.timings_s:
-            return  # a live replan: the voyage so far was sailed past the real whales, no draws of it
-
-        def evaluate() -> EnsembleResult | None:
-            """The ensemble, under the planning lock; None if the plan went stale.
-
-            The draws share the habitat's prepared geometries with planning, so
-            they wait for the lock and stop whenever a plan queues for it (then
-            start again once that plan is done, unless it replaced this one)."""
-            while not stale():
-                if PLANNING.contended() or not PLANNING.acquire(ENSEMBLE_HOLDER, timeout=0.1):
-                    time.sleep(0.1)
-                    continue
-                try:
-                    return evaluate_ensemble(
-                        plan, n, env=self.env, field=self.field,
-                        cancelled=lambda: stale() or PLANNING.contended(),
-                    )  # fmt: skip
-                except PlanCancelled:
-                    continue
-                finally:
-                    PLANNING.release()
-            return None
-
         def work() -> None:
-            try:
-                result = evaluate()
-                if result is None:
-                    return
-            except MuteError as exc:  # e.g. voyages with different sample times: no bands
-                log.info("no ensemble for this plan: %s", exc)
-                return
-            except Exception:  # the plan stays on screen without its bands
-                log.exception("ensemble of %d whale draws failed", n)
-                return
-            if stale():
-                return
-            with self._lock:
-                self._ensemble = (plan, result)
-            self._changed()
+            if prepare:
+                self._prepare_what_ifs(plan, stale)
+            if draws > 0:
+                self._evaluate_ensemble(plan, draws, stale)
 
-        threading.Thread(target=work, name="mute-ensemble", daemon=True).start()
+        thread = threading.Thread(target=work, name="mute-plan-background", daemon=True)
+        self._background = thread
+        thread.start()
+
+    def wait_background(self, timeout_s: float | None = None) -> bool:
+        """Block until the background work on the last plan ends; True if none runs any more."""
+        t = self._background
+        if t is not None:
+            t.join(timeout_s)
+        return t is None or not t.is_alive()
+
+    def _under_planning_lock(
+        self, holder: str, job: Callable[[Callable[[], bool]], Any], stale: Callable[[], bool]
+    ) -> Any:
+        """``job(cancelled)`` under :data:`PLANNING`, giving way to (and starting again after) any plan
+        that queues for the lock; None once ``stale()``.
+
+        Background work shares the habitat's prepared geometries with planning, hence the lock."""
+        from mute_console.planning.plan import PlanCancelled
+
+        while not stale():
+            if PLANNING.contended() or not PLANNING.acquire(holder, timeout=0.1):
+                time.sleep(0.1)
+                continue
+            try:
+                return job(lambda: stale() or PLANNING.contended())
+            except PlanCancelled:
+                continue
+            finally:
+                PLANNING.release()
+        return None
+
+    def _prepare_what_ifs(self, plan: Plan, stale: Callable[[], bool]) -> None:
+        """Keep ``plan``'s speed tables, so the first what-if on a plan from the cache is quick."""
+        from mute_console.planning.plan import prepare_what_ifs
+
+        try:
+            self._under_planning_lock(
+                PREPARE_HOLDER,
+                lambda cancelled: prepare_what_ifs(plan, self.env, self.field, cancelled),
+                stale,
+            )
+        except MuteError as exc:
+            log.info("what-ifs on this plan will compute their tables: %s", exc)
+        except Exception:  # the what-if then computes its tables itself
+            log.exception("preparing the what-ifs of the plan failed")
+
+    def _evaluate_ensemble(self, plan: Plan, n: int, stale: Callable[[], bool]) -> None:
+        """Evaluate ``plan`` over ``n`` whale draws; the views follow when done."""
+        from mute_console.planning.ensemble import evaluate_ensemble
+
+        try:
+            result: EnsembleResult | None = self._under_planning_lock(
+                ENSEMBLE_HOLDER,
+                lambda cancelled: evaluate_ensemble(
+                    plan, n, env=self.env, field=self.field, cancelled=cancelled
+                ),
+                stale,
+            )
+        except MuteError as exc:  # e.g. voyages with different sample times: no bands
+            log.info("no ensemble for this plan: %s", exc)
+            return
+        except Exception:  # the plan stays on screen without its bands
+            log.exception("ensemble of %d whale draws failed", n)
+            return
+        if result is None or stale():
+            return
+        with self._lock:
+            self._ensemble = (plan, result)
+        self._changed()
 
     def ensemble_for(self, plan: Plan | None) -> EnsembleResult | None:
         """The ensemble evaluation of ``plan`` if it is done (else None)."""

@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import numba as nb
 import numpy as np
 import shapely
 from numpy.typing import NDArray
@@ -51,11 +52,6 @@ class SlowZone:
     ramp_nm: float = 2.0
     name: str = ""
 
-    def limit_kn(self, along_nm: NDArray[np.float64] | float) -> NDArray[np.float64]:
-        """Speed cap at ``along_nm`` imposed by this zone (kn)."""
-        outside = np.maximum(np.abs(np.asarray(along_nm) - self.along_nm) - self.half_width_nm, 0.0)
-        return self.speed_kn + outside * (40.0 / max(self.ramp_nm, 1e-9))
-
 
 @dataclass(frozen=True)
 class SpeedProfileShape:
@@ -65,29 +61,81 @@ class SpeedProfileShape:
     port_ramp_nm: float = 6.0
     slow_zones: tuple[SlowZone, ...] = ()
 
-    def limit_kn(self, along_nm: float, speed_max_kn: float) -> float:
-        """The speed cap (kn) at ``along_nm`` (NM): the port ramp and every slow zone's (scalar
-        arithmetic, the same numbers as :meth:`SlowZone.limit_kn`)."""
-        ramp = self.port_speed_kn + (speed_max_kn - self.port_speed_kn) * along_nm / max(
-            self.port_ramp_nm, 1e-9
+    def zone_arrays(
+        self,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The slow zones as arrays: centre (NM), speed (kn), half width (NM), ramp (NM)."""
+        z = self.slow_zones
+        return (
+            np.array([q.along_nm for q in z], dtype=np.float64),
+            np.array([q.speed_kn for q in z], dtype=np.float64),
+            np.array([q.half_width_nm for q in z], dtype=np.float64),
+            np.array([q.ramp_nm for q in z], dtype=np.float64),
         )
-        cap = ramp
-        for z in self.slow_zones:
-            outside = max(abs(along_nm - z.along_nm) - z.half_width_nm, 0.0)
-            cap = min(cap, z.speed_kn + outside * (40.0 / max(z.ramp_nm, 1e-9)))
-        return cap
+
+    def limit_kn(self, along_nm: float, speed_max_kn: float) -> float:
+        """The speed cap (kn) at ``along_nm`` (NM): the port ramp and every slow zone's."""
+        c, v, h, r = self.zone_arrays()
+        return float(
+            _cap_kn(float(along_nm), self.port_speed_kn, self.port_ramp_nm, speed_max_kn, c, v, h, r)
+        )
+
+
+@nb.njit(cache=True)
+def _cap_kn(
+    along_nm: float,
+    port_speed_kn: float,
+    port_ramp_nm: float,
+    speed_max_kn: float,
+    centre_nm: NDArray[np.float64],
+    speed_kn: NDArray[np.float64],
+    half_width_nm: NDArray[np.float64],
+    ramp_nm: NDArray[np.float64],
+) -> float:
+    """The speed cap (kn) at ``along_nm`` (NM): linear from the port speed to ``speed_max_kn`` over the
+    port ramp, and within each slow zone its speed, rising 40 kn per ramp length outside it."""
+    cap = port_speed_kn + (speed_max_kn - port_speed_kn) * along_nm / max(port_ramp_nm, 1e-9)
+    for z in range(centre_nm.size):
+        outside = max(abs(along_nm - centre_nm[z]) - half_width_nm[z], 0.0)
+        cap = min(cap, speed_kn[z] + outside * (40.0 / max(ramp_nm[z], 1e-9)))
+    return cap
+
+
+@nb.njit(cache=True)
+def _sail(
+    cruise_kn: float,
+    port_speed_kn: float,
+    port_ramp_nm: float,
+    centre_nm: NDArray[np.float64],
+    speed_kn: NDArray[np.float64],
+    half_width_nm: NDArray[np.float64],
+    ramp_nm: NDArray[np.float64],
+    n_legs: int,
+    dt_s: float,
+    v_min: float,
+    v_max: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Leg speeds (kn) at ``cruise_kn`` under the caps, and the distance sailed (NM) at each leg end."""
+    speeds = np.empty(n_legs)
+    along = np.zeros(n_legs + 1)
+    for i in range(n_legs):
+        cap = _cap_kn(
+            along[i], port_speed_kn, port_ramp_nm, v_max, centre_nm, speed_kn, half_width_nm, ramp_nm
+        )
+        v = min(cruise_kn, cap)
+        speeds[i] = min(max(v, v_min), v_max)
+        along[i + 1] = along[i] + speeds[i] * dt_s / 3600.0
+    return speeds, along
 
 
 def _simulate(
     cruise_kn: float, shape: SpeedProfileShape, n_legs: int, dt_s: float, v_min: float, v_max: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    speeds = np.empty(n_legs)
-    along = np.zeros(n_legs + 1)  # NM
-    for i in range(n_legs):
-        v = min(cruise_kn, shape.limit_kn(along[i], v_max))
-        speeds[i] = min(max(v, v_min), v_max)
-        along[i + 1] = along[i] + speeds[i] * dt_s / 3600.0
-    return speeds, along
+    c, v, h, r = shape.zone_arrays()
+    return _sail(
+        float(cruise_kn), float(shape.port_speed_kn), float(shape.port_ramp_nm), c, v, h, r,
+        int(n_legs), float(dt_s), float(v_min), float(v_max),
+    )  # fmt: skip
 
 
 def synthesise_baseline(

@@ -182,7 +182,16 @@ last): tables to reuse."""
 RECENT_PROBLEMS = 2
 
 WHALE_CLOCK_MARGIN_H = 1.0
-"""A what-if that sails beyond its plan's whale tracks extends them this far past its ETA (h)."""
+"""A plan simulates its whales this far past its ETA (h), so a what-if arriving up to that much later
+resamples the same tracks; one sailing beyond them extends them this far past its own ETA."""
+
+
+def _clock_times(times_s: np.ndarray, end_s: float) -> np.ndarray:
+    """``times_s`` (s, at least two) continued at their last step to at least ``end_s`` (s)."""
+    t = np.asarray(times_s, dtype=float)
+    step = float(t[-1] - t[-2])
+    extra = max(0, math.ceil((end_s - t[-1]) / step - 1e-9))
+    return np.r_[t, t[-1] + step * np.arange(1, extra + 1)]
 
 
 def forget_recent_problems() -> None:
@@ -221,6 +230,32 @@ def _remember(problem: SpeedProblem) -> None:
         _RECENT.remove(victim)
 
 
+def prepare_what_ifs(
+    plan: Plan,
+    env: Environment,
+    field: TransmissionLossField,
+    cancelled: Callable[[], bool] | None = None,
+) -> bool:
+    """Compute and keep ``plan``'s speed tables, so a what-if on it resamples them instead of computing.
+
+    For a plan that did not come from :func:`plan_scenario` in this process (the plan cache, a
+    file): the same speed problem over its route and whale clock that planning it here would have
+    kept. False when one is already kept; :class:`PlanCancelled` when ``cancelled()`` turns true.
+    """
+    samples = sample_voyage(plan.baseline, SUBSTEPS)
+    if field.name != plan.field_name or _tables_source(plan.route.waypoints_xy_m, samples.times_s):
+        return False
+    try:
+        problem = speed_problem_for_scenario(
+            plan.scenario, env, field, route_xy_m=plan.route.waypoints_xy_m, whales=plan.clock,
+            substeps=SUBSTEPS, cancelled=cancelled,
+        )  # fmt: skip
+    except SpeedTablesCancelled:
+        raise PlanCancelled("what-if preparation cancelled") from None
+    _remember(problem)
+    return True
+
+
 def what_if_whales(
     reuse: Plan, scenario: Scenario, env: Environment, times_s: np.ndarray
 ) -> tuple[WhaleTracks, WhaleTracks]:
@@ -234,9 +269,8 @@ def what_if_whales(
     clock = reuse.clock
     t = np.asarray(clock.times_s, dtype=float)
     if t.size >= 2 and t[-1] < float(times_s[-1]) - 1e-6:
-        step = float(t[-1] - t[-2])
-        extra = math.ceil((float(times_s[-1]) + WHALE_CLOCK_MARGIN_H * 3600.0 - t[-1]) / step - 1e-9)
-        longer = whales_for_scenario(scenario, env, np.r_[t, t[-1] + step * np.arange(1, extra + 1)])
+        end = float(times_s[-1]) + WHALE_CLOCK_MARGIN_H * 3600.0
+        longer = whales_for_scenario(scenario, env, _clock_times(t, end))
         if not np.allclose(longer.xy_m[:, : t.size], clock.xy_m, rtol=0.0, atol=1e-6):
             fresh = whales_for_scenario(scenario, env, times_s)  # another whale model: start afresh
             return fresh, fresh
@@ -322,6 +356,10 @@ def plan_scenario(
         whales, clock = reuse.whales, reuse.clock
     elif what_if and reuse is not None and reuse.clock.times_s.size >= 2:
         whales, clock = what_if_whales(reuse, scenario, env, samples.times_s)
+    elif samples.times_s.size >= 2:  # the tracks go on past the ETA, for what-ifs arriving later
+        end = float(samples.times_s[-1]) + WHALE_CLOCK_MARGIN_H * 3600.0
+        clock = whales_for_scenario(scenario, env, _clock_times(samples.times_s, end))
+        whales = clock.head(samples.times_s.size)
     else:
         whales = clock = whales_for_scenario(scenario, env, samples.times_s)
     base_exp = scenario_exposure(scenario, samples, whales, field)
@@ -331,7 +369,10 @@ def plan_scenario(
     report(0.05, "planning the route (BIT*)" if scenario.voyage.route == "free" else "fixed route")
     t = time.perf_counter()
     target = clock if objective_whales is None else objective_whales
-    route_target = route_whales if route_whales is not None else target
+    # the route's cost raster weighs the whales over the voyage only, not the clock's margin
+    route_target = (
+        route_whales if route_whales is not None else (whales if objective_whales is None else target)
+    )
     if route is None:
         route = (
             reuse.route

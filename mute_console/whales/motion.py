@@ -189,6 +189,9 @@ class WhaleTracks:
     avoidance_events: NDArray[np.int64]
     """Steps per whale on which coastline avoidance changed the move, (n_whale,)."""
     info: dict[str, Any] = field(default_factory=dict)
+    avoided: NDArray[np.bool_] | None = None
+    """Whether avoidance changed whale ``w``'s move onto time ``k``, (n_whale, n_time); None when not
+    recorded (resampled tracks). :meth:`head` needs it to count a shorter span's events."""
 
     @property
     def n_whales(self) -> int:
@@ -202,6 +205,27 @@ class WhaleTracks:
         """Latitude and longitude (deg), each (n_whale, n_time)."""
         lat, lon = utm_to_latlon(self.xy_m[..., 0], self.xy_m[..., 1])
         return lat, lon
+
+    def head(self, n_times: int) -> WhaleTracks:
+        """The first ``n_times`` samples: exactly the tracks a simulation over those times gives (the
+        motion is causal), with the avoidance events counted over them."""
+        if not 1 <= n_times <= self.n_times:
+            raise MuteError(f"head of {n_times} samples out of {self.n_times}")
+        if n_times == self.n_times:
+            return self
+        if self.avoided is None:
+            raise MuteError("these tracks do not record avoidance per step: cannot take a head")
+        avoided = self.avoided[:, :n_times]
+        return WhaleTracks(
+            times_s=self.times_s[:n_times].copy(),
+            xy_m=self.xy_m[:, :n_times].copy(),
+            depth_m=self.depth_m[:, :n_times].copy(),
+            velocity_m_s=self.velocity_m_s[:, :n_times].copy(),
+            motion=self.motion,
+            avoidance_events=avoided.sum(axis=1).astype(np.int64),
+            info=dict(self.info),
+            avoided=avoided.copy(),
+        )
 
     def at_times(self, times_s: ArrayLike) -> WhaleTracks:
         """The same tracks at ``times_s`` (s, increasing): linear in time, held beyond the ends.
@@ -498,7 +522,7 @@ def simulate_track_groups(
     rng = _Streams([_rng(seed, 2) for seed in seeds], sizes)
     xy = np.empty((n, nt, 2))
     vel_out = np.zeros((n, nt, 2))
-    events = np.zeros(n, dtype=np.int64)
+    avoided = np.zeros((n, nt), dtype=np.bool_)
     xy[:, 0] = p
     if isinstance(model, LinearMotion):
         vel = rng.velocity(model.speed)
@@ -519,7 +543,7 @@ def simulate_track_groups(
                 vel, disp = _ou_step(vel, mu, dt, model, rng)
             if habitat is not None:
                 changed = _avoid(habitat, p, disp, vel, mu, rng)
-                events[changed] += 1
+                avoided[changed, k] = True
             p = p + disp
             xy[:, k] = p
             vel_out[:, k] = vel
@@ -530,6 +554,7 @@ def simulate_track_groups(
     else:
         depth = np.repeat(pref[:, None], nt, axis=1)
     bounds = rng.bounds
+    events = avoided.sum(axis=1).astype(np.int64)
     return [
         WhaleTracks(
             times_s=t.copy() if g else t,
@@ -539,6 +564,7 @@ def simulate_track_groups(
             motion=model.name,
             avoidance_events=events[a:b],
             info={"motion": motion_summary(model), "seed": int(seed)},
+            avoided=avoided[a:b],
         )
         for g, (a, b, seed) in enumerate(zip(bounds[:-1], bounds[1:], seeds, strict=True))
     ]

@@ -131,6 +131,33 @@ def test_cached_plan_is_used_by_the_replanner(tmp_path, env, field, scenario, pl
         s.close()
 
 
+def test_a_what_if_on_a_cached_plan_resamples_the_tables_prepared_in_the_background(
+    tmp_path, env, field, scenario, plan: Plan
+) -> None:
+    """A new console process starts from the plan cache; while the operator reads it the session
+    computes its speed tables, so the first what-if resamples them (ETA) instead of computing them."""
+    from mute_console.planning.plan import forget_recent_problems
+
+    cache = PlanCache(tmp_path)
+    cache.put(scenario, field, plan)
+    forget_recent_problems()  # nothing kept from planning in this process
+    s = ConsoleSession(env=env, field=field, plan_cache=cache)
+    try:
+        s.options.optimizer = "dp"
+        s.open_scenario(scenario)
+        assert _wait_replan(s).state == "done"
+        assert s.wait_background(300.0)
+        assert s.set_constraints(eta_h=round(plan.optimal.eta_h + 0.25, 2))
+        assert s.replan(reason="test")
+        assert _wait_replan(s).state == "done"
+        new = s.state.plan
+        assert new is not plan and new.speed.info["route_kept"]
+        assert new.speed.info["tables_reused"] and new.speed.info["tables_interpolated"] > 0.5
+    finally:
+        s.close()
+        forget_recent_problems()
+
+
 def test_only_one_replan_plans_at_a_time_however_many_were_cancelled(env, field, plan: Plan) -> None:
     """Cancel A (still in its stage), start and cancel B, start C: C waits for A, never plans beside it.
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -9,7 +11,15 @@ from mute_console.acoustics.tl_field import field_by_name
 from mute_console.console.replan import Replanner, WhatIf, scenario_with
 from mute_console.data.environment import load_environment
 from mute_console.paths import SCENARIOS_DIR
-from mute_console.planning.plan import SUBSTEPS, speeds_only_change
+from mute_console.planning.plan import (
+    SUBSTEPS,
+    WHALE_CLOCK_MARGIN_H,
+    PlanCancelled,
+    forget_recent_problems,
+    plan_scenario,
+    prepare_what_ifs,
+    speeds_only_change,
+)
 from mute_console.planning.speed import speed_problem_for_scenario
 from mute_console.scenario import load_scenario, parse_scenario
 from mute_console.sim.state import TwinState
@@ -71,3 +81,36 @@ def test_what_if_round_trip_keeps_the_route_and_reuses_the_tables() -> None:
     fourth = _plan(replanner, state, earlier)
     assert fourth.clock is third.clock  # within the tracks: nothing simulated
     assert fourth.speed.info["tables_reused"] and fourth.speed.info["tables_interpolated"] > 0.5
+
+
+def test_a_plan_from_the_cache_prepared_for_what_ifs_answers_as_one_planned_here() -> None:
+    """A plan loaded from the plan cache has no speed tables in this process; ``prepare_what_ifs``
+    computes the ones planning it here would have kept, so its what-if resamples them and gives the
+    same answer, bit for bit."""
+    doc = load_scenario(SCENARIOS_DIR / "C1M1-fixed-route.yaml").model_dump(mode="json")
+    doc["voyage"]["n_legs"] = 20
+    doc["optimizer"]["speed_optimizer"] = "dp"
+    base = parse_scenario(doc, source="what-if test")
+    env = load_environment()
+    field = field_by_name("auto", base.environment.source_depth_m)
+    later = scenario_with(base, WhatIf(eta_h=base.voyage.eta_h + 0.5))
+
+    forget_recent_problems()
+    plan = plan_scenario(base, env, field)
+    assert plan.clock.times_s[-1] >= plan.whales.times_s[-1] + 3600.0 * WHALE_CLOCK_MARGIN_H - 1e-6
+    here = plan_scenario(later, env, field, reuse=plan)
+    assert here.speed.info["tables_interpolated"] > 0.5
+
+    forget_recent_problems()  # as after loading ``plan`` from the cache in a new process
+    cached = pickle.loads(pickle.dumps(plan))
+    assert prepare_what_ifs(cached, env, field)
+    assert not prepare_what_ifs(cached, env, field)  # already kept
+    again = plan_scenario(later, env, field, reuse=cached)
+    assert again.speed.info["tables_interpolated"] == here.speed.info["tables_interpolated"]
+    assert again.speed.j_s_db == here.speed.j_s_db
+    np.testing.assert_array_equal(again.optimal.speeds_kn, here.optimal.speeds_kn)
+
+    forget_recent_problems()
+    with pytest.raises(PlanCancelled):
+        prepare_what_ifs(cached, env, field, cancelled=lambda: True)
+    forget_recent_problems()

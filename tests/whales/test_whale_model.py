@@ -213,6 +213,24 @@ def test_deterministic_for_a_seed(env: Environment, density: WhaleDensity, habit
         assert not np.allclose(t1.xy_m[:, -1], t3.xy_m[:, -1])
 
 
+@pytest.mark.parametrize("name", ["linear", "ou"])
+def test_head_of_a_longer_simulation_is_the_shorter_simulation(
+    name: str, start: WhaleStates, habitat: Habitat, tracks_12h: dict[str, WhaleTracks]
+) -> None:
+    """The motion is causal: the first 6 h of the 12 h tracks are the 6 h simulation, bit for bit,
+    avoidance counts included (what lets a plan simulate past its ETA for later what-ifs)."""
+    n = 361
+    short = simulate_tracks(start, TIMES_12H[:n], motion_model(name), habitat, seed=7)
+    head = tracks_12h[name].head(n)
+    assert np.array_equal(head.times_s, short.times_s) and np.array_equal(head.xy_m, short.xy_m)
+    assert np.array_equal(head.depth_m, short.depth_m)
+    assert np.array_equal(head.velocity_m_s, short.velocity_m_s)
+    assert np.array_equal(head.avoidance_events, short.avoidance_events)
+    assert short.avoidance_events.sum() < tracks_12h[name].avoidance_events.sum()  # counted over 6 h only
+    with pytest.raises(MuteError, match="resampled|record"):
+        tracks_12h[name].at_times(TIMES_12H[::2]).head(10)
+
+
 def test_start_on_land_is_refused(habitat: Habitat) -> None:
     x, y = point_xy(48.9, -124.5)  # Vancouver Island interior
     with pytest.raises(MuteError, match="not in water"):

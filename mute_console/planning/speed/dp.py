@@ -188,22 +188,38 @@ def leg_costs(
     return (acc * factor[:, None]).T
 
 
-def _leg_lattice(
-    problem: SpeedProblem, lat: Lattice, table: NDArray[np.float64], leg: int, lo: int, hi: int
-) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
-    """Leg ``leg``'s table rows resampled at lattice points ``lo..`` (K, Lx), the (substep, step)
-    lattice offsets (K, A) and lerp fractions (K, A), and the per-step factor (v / v_c)^6 dt / K (A,)."""
+def _step_offsets(
+    problem: SpeedProblem, lat: Lattice
+) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
+    """The (substep, step) lattice offsets (K, A) and lerp fractions (K, A), and the per-step factor
+    (v / v_c)^6 dt / K (A,): the same for every leg."""
     K = problem.substeps
     steps = np.arange(lat.step_min, lat.step_max + 1)
-    rows = leg * K + np.arange(K)
     offset = problem.frac[:, None] * steps[None, :]  # (K, A) cells
     o = np.floor(offset + 1e-12).astype(np.intp)
     fr = np.clip(offset - o, 0.0, 1.0)
+    speeds = lat.speeds_kn(steps, problem.dt_s)
+    factor = (speeds / problem.v_ref_kn) ** problem.speed_exponent * (problem.dt_s / K)
+    return o, fr, factor
+
+
+def _leg_lattice(
+    problem: SpeedProblem,
+    lat: Lattice,
+    table: NDArray[np.float64],
+    leg: int,
+    lo: int,
+    hi: int,
+    offsets: tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
+    """Leg ``leg``'s table rows resampled at lattice points ``lo..`` (K, Lx), and
+    :func:`_step_offsets` (``offsets``, if already computed)."""
+    K = problem.substeps
+    o, fr, factor = offsets if offsets is not None else _step_offsets(problem, lat)
+    rows = leg * K + np.arange(K)
     span = int(o.max()) + 2
     fine = np.empty((K, hi + span - lo))  # lattice points lo .. hi + span - 1
     _resample_rows(table, leg * K, problem.window_start[rows], lo, lat.refine, fine)
-    speeds = lat.speeds_kn(steps, problem.dt_s)
-    factor = (speeds / problem.v_ref_kn) ** problem.speed_exponent * (problem.dt_s / K)
     return fine, o, fr, factor
 
 
@@ -328,13 +344,15 @@ def dp_pass(
     value = np.zeros(1)  # V_n on cells [N, N]
     v_lo = lat.n_cells
     policy: list[NDArray[np.intp]] = [np.empty(0, dtype=np.intp)] * n
+    offsets = _step_offsets(problem, lat)
+    n_threads = nb.get_num_threads()
     for i in range(n - 1, -1, -1):
         _check(cancelled)
         lo, hi = _reachable(lat, n, i)
-        fine, o, fr, factor = _leg_lattice(problem, lat, table, i, lo, hi)
+        fine, o, fr, factor = _leg_lattice(problem, lat, table, i, lo, hi, offsets)
         best = np.empty(hi - lo + 1, dtype=np.intp)
         new_value = np.empty(hi - lo + 1)
-        _leg_step(fine, o, fr, factor, lo + lat.step_min - v_lo, value, best, new_value, nb.get_num_threads())
+        _leg_step(fine, o, fr, factor, lo + lat.step_min - v_lo, value, best, new_value, n_threads)
         policy[i] = best
         value = new_value
         v_lo = lo
@@ -590,10 +608,11 @@ def constrained_dp_pass(
     v_lo = lat.n_cells
     policies: list[NDArray[np.int8]] = [np.empty((0, 0, 0, 0), dtype=np.int8)] * n
     first_cost = None
+    offsets = _step_offsets(problem, lat)
     for i in range(n - 1, -1, -1):
         _check(cancelled)
         lo, hi = _reachable(lat, n, i)
-        fine, o, fr, factor = _leg_lattice(problem, lat, table, i, lo, hi)
+        fine, o, fr, factor = _leg_lattice(problem, lat, table, i, lo, hi, offsets)
         cost = _leg_cost_matrix(fine, o, fr, factor, hi - lo + 1)
         first_next = lo + lat.step_min - v_lo
         if i == 0:

@@ -283,6 +283,9 @@ def bench_browser(app: Any, moves: int = 60, screenshot: str | None = None) -> d
             time.sleep(0.01)
         if screenshot:
             page.wait_for_timeout(2000)
+            for close in page.locator(".mantine-Notification-closeButton").all():
+                close.click()  # viser's "software WebGL" notice covers the map's corner
+            page.wait_for_timeout(500)
             page.screenshot(path=screenshot)
         browser.close()
     return {
@@ -396,6 +399,7 @@ def bench_what_if(env: Any, field: Any, plan: Any, cache_dir: Path) -> dict[str,
             raise SystemExit("what-if replan did not finish")
         wall = time.perf_counter() - t
         new = session.state.plan
+        session.replanner.wait(60.0)  # its status line follows the plan
         session.wait_background()  # the new plan's own background work is not part of the answer
         return {
             "eta_h": round(eta_h, 2),
@@ -410,6 +414,7 @@ def bench_what_if(env: Any, field: Any, plan: Any, cache_dir: Path) -> dict[str,
         session.state.set_plan(plan)
         session.wait_background()
         forget_recent_problems()  # nothing to resample from: the tables are computed
+        session.replanner.cache = None  # and not the plan just stored for this ETA
         computed = press(plan.optimal.eta_h + 0.5)
     finally:
         app.close()

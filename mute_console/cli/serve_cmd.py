@@ -138,6 +138,11 @@ def _serve_with_ais(args: argparse.Namespace) -> int:
         receiver.close()
 
 
+BACKGROUND_DELAY_S = 5.0
+"""The console's background work on a new plan (what-if tables, ensemble bands) waits this long (s):
+on a small machine a browser tab loading beside it would otherwise lose about 2 s to it."""
+
+
 def _serve(args: argparse.Namespace, receiver: Any = None) -> int:
     from mute_console.errors import MuteError
     from mute_console.paths import SCENARIOS_DIR
@@ -180,6 +185,7 @@ def _serve(args: argparse.Namespace, receiver: Any = None) -> int:
     )
     session.options.optimizer = args.optimizer
     session.ensemble_draws = args.ensemble
+    session.background_delay_s = BACKGROUND_DELAY_S
 
     plan: Any = None
     if args.replay is not None:

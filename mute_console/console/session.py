@@ -151,6 +151,9 @@ class ConsoleSession:
         self._ensemble: tuple[Plan, EnsembleResult] | None = None
         self._closing = threading.Event()
         self._background: threading.Thread | None = None
+        self.background_delay_s = 0.0
+        """Seconds a new plan is on screen before its background work starts (the what-if tables,
+        the ensemble): the console gives a tab that is loading the machine first."""
         self._replan_label = ""
         self._replan_client: Client = None
         self.state.subscribe("plan", self._on_plan)
@@ -373,8 +376,9 @@ class ConsoleSession:
 
     # ------------------------------------------------------------ background work on the plan
     def _start_background(self, plan: Plan) -> None:
-        """In one thread, under the planning lock: keep ``plan``'s speed tables for what-ifs (when
-        it came from the plan cache), then evaluate it over :attr:`ensemble_draws` whale draws.
+        """In one thread, :attr:`background_delay_s` after ``plan`` is shown, under the planning lock:
+        keep its speed tables for what-ifs (when it came from the plan cache), then evaluate it over
+        :attr:`ensemble_draws` whale draws.
 
         Plans the live twin replanned mid-voyage get neither (their past is history)."""
         if "replanned_at_s" in plan.timings_s:
@@ -388,6 +392,10 @@ class ConsoleSession:
             return self._closing.is_set() or self.state.plan is not plan
 
         def work() -> None:
+            if self.background_delay_s > 0.0 and self._closing.wait(self.background_delay_s):
+                return
+            if stale():
+                return
             if prepare:
                 self._prepare_what_ifs(plan, stale)
             if draws > 0:

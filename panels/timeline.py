@@ -2,12 +2,17 @@
 
 Moving the slider scrubs the session (ship, whales, overlay and plots
 follow through the shared state); while playing, the slider follows the
-clock. The status lines give the ship's time, position, speed, heading and
+clock. While it is dragged the status lines change at most every
+:data:`DRAG_TEXT_INTERVAL_S` and the 3D scene waits until it is still
+(``scene.layers``): in software rendering every change costs the page a
+redraw, and the drag would crawl. The status lines give the ship's time, position, speed, heading and
 source level and every whale's received level and cumulative SEL.
 """
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -28,6 +33,10 @@ RATE_LABELS: dict[str, float] = {
     "1 h/s": 3600.0,
 }
 assert tuple(RATE_LABELS.values()) == RATES
+
+DRAG_TEXT_INTERVAL_S = 1.0
+"""While the slider is dragged the ship and whale lines change at most this often (s): each change
+re-lays out the control panel, which in software rendering holds up the next drag step."""
 
 
 def ship_markdown(ship: ShipState | None) -> str:
@@ -110,6 +119,8 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> TimelinePanel:
         play.icon = viser.Icon.PLAYER_PAUSE if tl.playing else viser.Icon.PLAYER_PLAY
 
     def show_clock(_topic: str, t_s: float) -> None:
+        if app.scene.dragging:
+            return  # the operator's own slider: echoing it back would re-render it under the pointer
         slider.value = float(min(max(round(t_s / 3600.0, 2), slider.min), slider.max))  # type: ignore[misc]
 
     def show_voyage(_s: Any) -> None:
@@ -119,10 +130,37 @@ def install(server: viser.ViserServer, app: ConsoleApp) -> TimelinePanel:
         slider.disabled = play.disabled = live
         follow.disabled = session.mode != "plan"
 
+    shown_at = {"ship": -math.inf, "whales": -math.inf}  # a drag's last line updates (monotonic s)
+
+    def gate(topic: str) -> bool:
+        """Show this update? During a drag at most every :data:`DRAG_TEXT_INTERVAL_S` per line."""
+        if not app.scene.dragging:
+            return True
+        now = time.monotonic()
+        if now - shown_at[topic] < DRAG_TEXT_INTERVAL_S:
+            return False  # the settled slider shows the last step
+        shown_at[topic] = now
+        return True
+
+    def show_ship(_topic: str, ship: ShipState | None) -> None:
+        if gate("ship"):
+            ship_md.content = ship_markdown(ship)
+
+    def show_whales(_topic: str, whales: WhalesState | None) -> None:
+        if gate("whales"):
+            whales_md.content = whales_markdown(whales)
+
+    def settled() -> None:
+        shown_at.update(ship=-math.inf, whales=-math.inf)
+        show_ship("ship", state.ship)
+        show_whales("whales", state.whales)
+        show_clock("clock", session.t_s)
+
     timeline.on_change(show_play)
     state.subscribe("clock", show_clock)
-    state.subscribe("ship", lambda _t, s: setattr(ship_md, "content", ship_markdown(s)))
-    state.subscribe("whales", lambda _t, w: setattr(whales_md, "content", whales_markdown(w)))
+    state.subscribe("ship", show_ship)
+    state.subscribe("whales", show_whales)
+    app.scene.on_settled(settled)
     session.on_voyage_changed(show_voyage)
     show_voyage(session)
     return panel

@@ -4,15 +4,22 @@ Static layers (seabed, land, lanes, grid, north arrow, scale bar) are sent
 once. The ship, whales and noise overlay follow the state's ``ship`` and
 ``whales`` topics with light updates; routes are redrawn when the session's
 voyage changes (a new plan or a recording). While an operator drags the time
-slider (:meth:`SceneLayers.scrubbing`), only the ship and whale markers
-move: the overlay, the whale labels and trails are drawn once the slider has
-been still for :data:`SETTLE_S`.
+slider (:meth:`SceneLayers.scrubbing`), the panels follow every step but the 3D
+scene waits: every change redraws it, which software WebGL takes about half a
+second to do at 1500x900, and a drag would then crawl. The ship, the whales
+with their labels and trails, and the overlay are drawn once the slider has
+been still for a moment: :data:`SETTLE_S`, or :data:`SETTLE_MAX_S` once the drag
+went on within :data:`RESUMED_S` of a redraw. A browser that redraws quickly
+settles at once when the pointer stops; in one that redraws slowly (software
+WebGL: about half a second) the next step waits for the redraw, so the scene
+would redraw after every step and the drag would crawl: it settles later instead.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -36,7 +43,11 @@ from scene.whales import WhalesLayer
 TRAIL_SPAN_S = 3600.0
 LIVE_TRAIL_SAMPLES = 60
 SETTLE_S = 0.15
-"""The overlay and trails follow a dragged slider once it has been still this long (s)."""
+"""The 3D scene follows a dragged slider once it has been still this long (s), at first."""
+SETTLE_MAX_S = 0.8
+"""The wait for a dragged slider to be still (s) once a redraw came mid-drag (a slow browser)."""
+RESUMED_S = 1.0
+"""A drag step this soon after a redraw (s) means the redraw came mid-drag: wait longer next time."""
 
 
 class SceneLayers:
@@ -82,6 +93,11 @@ class SceneLayers:
         self._lock = threading.Lock()
         self.updates = 0
         self._drag_until = 0.0
+        self._settle_s = SETTLE_S
+        self._settled_at = -RESUMED_S
+        self._drag_skipped = False
+        """A drag step moved the ship or the whales without the scene: the settle draws them."""
+        self._on_settled: list[Callable[[], None]] = []
         self._settle_timer: threading.Timer | None = None
         session.state.subscribe("ship", self._on_ship)
         session.state.subscribe("whales", self._on_whales)
@@ -95,17 +111,25 @@ class SceneLayers:
 
     # -------------------------------------------------------------- updates
     def scrubbing(self) -> None:
-        """An operator is dragging the time slider: defer the overlay and trails until it settles."""
+        """An operator is dragging the time slider: the 3D scene waits until it settles."""
         with self._lock:
-            self._drag_until = time.monotonic() + SETTLE_S
+            now = time.monotonic()
+            if self._settle_timer is None:  # the first step since the last redraw
+                resumed = now - self._settled_at < RESUMED_S
+                self._settle_s = SETTLE_MAX_S if resumed else SETTLE_S
+            self._drag_until = now + self._settle_s
             if self._settle_timer is None:
-                self._settle_timer = threading.Timer(SETTLE_S, self._settled)
+                self._settle_timer = threading.Timer(self._settle_s, self._settled)
                 self._settle_timer.daemon = True
                 self._settle_timer.start()
 
     @property
     def dragging(self) -> bool:
         return time.monotonic() < self._drag_until
+
+    def on_settled(self, callback: Callable[[], None]) -> None:
+        """Call ``callback()`` each time a dragged slider has settled (after the scene is drawn)."""
+        self._on_settled.append(callback)
 
     def _settled(self) -> None:
         with self._lock:
@@ -116,17 +140,26 @@ class SceneLayers:
                 self._settle_timer.start()
                 return
             self._settle_timer = None
+            self._settled_at = time.monotonic()
+            skipped, self._drag_skipped = self._drag_skipped, False
         state = self.session.state
         if state.ship is not None:
+            if skipped:
+                self.ship.update(state.ship)
+                self.camera.ship_moved(self.ship.position_km)
             self.noise.request(state.ship)
         if state.whales is not None:
             self.whales.update(state.whales, self._trails(state.whales))
+        for callback in list(self._on_settled):
+            callback()
 
     def _on_ship(self, _topic: str, ship: ShipState | None) -> None:
+        if ship is not None and self.dragging:
+            self._drag_skipped = True  # the settled slider draws the last step
+            return
         self.ship.update(ship)
         if ship is not None:
-            if not self.dragging:
-                self.noise.request(ship)
+            self.noise.request(ship)
             self.camera.ship_moved(self.ship.position_km)
         self.updates += 1
 
@@ -134,8 +167,8 @@ class SceneLayers:
         self.traffic.update(traffic)
 
     def _on_whales(self, _topic: str, whales: WhalesState | None) -> None:
-        if self.dragging:  # markers only; labels and trails once the slider is still
-            self.whales.update(whales, None, labels=False)
+        if self.dragging:  # the settled slider draws them, labels and trails too
+            self._drag_skipped = True
             return
         self.whales.update(whales, self._trails(whales))
 

@@ -121,8 +121,10 @@ def test_moving_the_time_slider_moves_the_ship(plan_page: Any, plan_app: Any, ar
     assert (ship.x_m, ship.y_m) != (ship0.x_m, ship0.y_m)
     page.get_by_text(f"t = {ship.t_s / 3600.0:.2f} h").first.wait_for()
     page.get_by_text(f"{abs(ship.lat):.4f}°").first.wait_for()
-    after = plan_app.scene.ship.node.position
-    assert abs(after - before).max() > 1.0  # moved more than 1 km in the scene
+    # the 3D scene follows once the slider is still (scene.layers.SETTLE_S)
+    node = plan_app.scene.ship.node
+    wait_for(lambda: abs(node.position - before).max() > 1.0, timeout_s=10.0, what="the ship in the scene")
+    assert not plan_app.scene.dragging
     screenshot(page, artifacts / "console_scrubbed.png")
 
 

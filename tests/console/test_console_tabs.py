@@ -88,3 +88,39 @@ def test_a_flooding_tab_is_disconnected_and_the_others_keep_their_updates(app: A
     finally:
         watcher.close()
         flooder.close()
+
+
+def test_a_drag_moves_the_scene_once_the_slider_is_still_and_waits_longer_in_a_slow_browser(app: Any) -> None:
+    """While dragging, the panels follow but the 3D scene waits (each change costs a slow browser a
+    redraw); a drag that goes on right after a redraw (the browser held the next step up) makes
+    the scene wait :data:`SETTLE_MAX_S` for the rest of it."""
+    from scene.layers import RESUMED_S, SETTLE_MAX_S, SETTLE_S
+
+    scene, session = app.scene, app.session
+    node = scene.ship.node
+    start = node.position.copy()
+    end_s = session.t_end_s
+
+    def drag_step(frac: float) -> None:  # what the Timeline slider does on a tab's update
+        scene.scrubbing()
+        session.scrub(frac * end_s)
+
+    for k in range(1, 6):
+        drag_step(0.1 * k)
+        time.sleep(0.02)
+    assert scene.dragging and abs(node.position - start).max() == 0.0  # the scene waits
+    time.sleep(SETTLE_S + 0.3)
+    assert not scene.dragging
+    moved = node.position.copy()
+    assert abs(moved - start).max() > 1.0  # drawn at the last step once still
+    drag_step(0.7)  # the drag goes on soon after that redraw: a slow browser
+    assert scene._settle_s == SETTLE_MAX_S
+    time.sleep(SETTLE_S + 0.1)
+    assert scene.dragging and abs(node.position - moved).max() == 0.0  # still waiting
+    time.sleep(SETTLE_MAX_S)
+    assert not scene.dragging and abs(node.position - moved).max() > 1.0
+    time.sleep(RESUMED_S + 0.1)
+    drag_step(0.2)  # a new drag later starts quick again
+    assert scene._settle_s == SETTLE_S
+    time.sleep(SETTLE_S + 0.3)
+    assert not scene.dragging

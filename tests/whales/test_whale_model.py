@@ -227,7 +227,7 @@ def test_head_of_a_longer_simulation_is_the_shorter_simulation(
     assert np.array_equal(head.velocity_m_s, short.velocity_m_s)
     assert np.array_equal(head.avoidance_events, short.avoidance_events)
     assert short.avoidance_events.sum() < tracks_12h[name].avoidance_events.sum()  # counted over 6 h only
-    with pytest.raises(MuteError, match="resampled|record"):
+    with pytest.raises(MuteError, match=r"do not record avoidance per step"):
         tracks_12h[name].at_times(TIMES_12H[::2]).head(10)
 
 

@@ -234,14 +234,15 @@ def bench_browser(app: Any, moves: int = 60, screenshot: str | None = None) -> d
     from playwright.sync_api import sync_playwright
 
     os.environ.setdefault("PW_TEST_SCREENSHOT_NO_FONTS_READY", "1")
-    args = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
+    from mute_console.browser import CHROMIUM, CHROMIUM_ARGS
+
     session = app.session
     count_js = (
         "() => { window.__frames = 0; const f = () => { window.__frames++; requestAnimationFrame(f); };"
         " requestAnimationFrame(f); }"
     )
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=args)
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS))
         page = browser.new_page(viewport={"width": 1500, "height": 900})
         page.set_default_timeout(180_000)
         page.goto(app.url)

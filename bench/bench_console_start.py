@@ -33,18 +33,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from mute_console.browser import CHROMIUM, CHROMIUM_ARGS
+
 ROOT = Path(__file__).resolve().parents[1]
 MUTE = Path(sys.executable).with_name("mute")
-CHROMIUM = Path("/usr/bin/chromium")
-BROWSER_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-"""The browser tests' flags (tests/console/conftest.py): software WebGL."""
 
 
 def _free_port() -> int:
@@ -70,7 +62,7 @@ def start(scenario: str, screenshot: str | None, extra: list[str] | None = None)
     marks: dict[str, float] = {}
     lines: list[str] = []
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=BROWSER_ARGS)
+        browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS))
         page = browser.new_page(viewport={"width": 1500, "height": 900})
         t0 = time.perf_counter()
         proc = subprocess.Popen(

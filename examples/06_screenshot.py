@@ -1,4 +1,4 @@
-"""06 - Make ``docs/figures/console.png``: the console on C1M2 in headless Chromium.
+"""06 - A screenshot of the console on C1M2 in headless Chromium.
 
 Starts the console in-process on C1M2 (DP speeds, analytic TL; the plan
 comes from the plan cache or is planned first, about a minute), scrubs to
@@ -6,7 +6,10 @@ comes from the plan cache or is planned first, about a minute), scrubs to
 Chromium with Playwright and saves a screenshot. Needs ``/usr/bin/chromium``
 (``tools/ensure-chromium.sh``).
 
-    .venv/bin/python examples/06_screenshot.py [--out docs/figures/console.png] [--t-h 3.2]
+    .venv/bin/python examples/06_screenshot.py [--out out/console.png] [--t-h 3.2]
+
+(The README's ``docs/figures/console.png``, on the TL table, is made by
+``bench/bench_console.py --tl auto --browser --screenshot``.)
 """
 
 from __future__ import annotations
@@ -16,25 +19,17 @@ import os
 from pathlib import Path
 
 from mute_console.acoustics.tl_field import field_by_name
+from mute_console.browser import CHROMIUM, CHROMIUM_ARGS
 from mute_console.console.replan import WhatIf, plan_with_progress, scenario_with
 from mute_console.console.session import ConsoleSession
 from mute_console.io.plan_cache import PlanCache
 from mute_console.scenario import load_scenario
 from scene.app import ConsoleApp
 
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="docs/figures/console.png")
+    parser.add_argument("--out", default="out/console.png")
     parser.add_argument("--t-h", type=float, default=3.2, help="time shown (h from departure)")
     args = parser.parse_args()
 
@@ -55,7 +50,7 @@ def main() -> None:
 
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=ARGS)
+            browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS))
             page = browser.new_page(viewport={"width": 1500, "height": 900})
             page.set_default_timeout(120_000)
             page.goto(app.url)

@@ -16,20 +16,13 @@ from typing import Any
 import pytest
 
 from mute_console.acoustics.tl_field import AnalyticField, field_by_name
+from mute_console.browser import CHROMIUM, CHROMIUM_ARGS
 from mute_console.data.environment import Environment, load_environment
 from mute_console.paths import SCENARIOS_DIR
 from mute_console.planning.plan import Plan, plan_scenario
 from mute_console.scenario import Scenario, load_scenario, parse_scenario
 
-CHROMIUM = Path("/usr/bin/chromium")
-BROWSER_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+BROWSER_ARGS = list(CHROMIUM_ARGS)
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 
 

@@ -18,7 +18,6 @@ import numpy as np
 from mute_console.cli._args import int_in
 from mute_console.cli._output import add_json_flag, add_tl_flags, print_json, tl_field_from_args
 from mute_console.paths import SCENARIOS_DIR
-from mute_console.whales.ids import whale_id
 
 MAX_EXPOSURE_SAMPLES = 2_000_000
 """Most (whale, time) exposure samples one run computes: whales x legs x ``--substeps``."""
@@ -52,6 +51,7 @@ def _run(args: argparse.Namespace) -> int:
     from mute_console.scenario import load_scenario
     from mute_console.scenario_checks import check_against_environment
     from mute_console.whales import whales_for_scenario
+    from mute_console.whales.ids import whale_id
 
     timings: dict[str, float] = {}
     t = time.perf_counter()

@@ -31,7 +31,6 @@ from mute_console.cli._output import (
     tl_field_from_args,
 )
 from mute_console.outputs import check_output_file
-from mute_console.whales.ids import by_whale_id
 
 MAX_STEPS = 100_000
 """Most simulation steps one run may take (``--step-s`` against the scenario's ETA)."""
@@ -125,6 +124,7 @@ def _simulate(args: argparse.Namespace, receiver: Any = None) -> int:
     from mute_console.sim.clock import check_real_time_factor
     from mute_console.sim.runner import Simulation
     from mute_console.sim.state import Notice, TwinState
+    from mute_console.whales.ids import by_whale_id
 
     check_real_time_factor(args.real_time_factor)
     record = check_output_file(args.record, "--record", create_parent=False) if args.record else None

@@ -35,16 +35,17 @@ least 1 m (:func:`~mute_console.whales.depth.depth_over_seabed`).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import ndtr, ndtri
 
 from mute_console.data.geo import utm_to_latlon
 from mute_console.errors import MuteError
 from mute_console.whales.depth import depth_over_seabed
-from mute_console.whales.habitat import Habitat
+
+if TYPE_CHECKING:
+    from mute_console.whales.habitat import Habitat
 
 MOTION_NAMES: tuple[str, ...] = ("static", "linear", "ou")
 
@@ -73,6 +74,8 @@ class SpeedDistribution:
 
     def sample(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
         """``n`` speeds (m/s), inverse-CDF sampling of the truncated lognormal."""
+        from scipy.special import ndtr, ndtri  # on first use: a slow import the CLI does not need
+
         mu = np.log(self.median_m_s)
         lo = ndtr((np.log(self.min_m_s) - mu) / self.sigma_log)
         hi = ndtr((np.log(self.max_m_s) - mu) / self.sigma_log)

@@ -117,11 +117,10 @@ class SceneLayers:
             if self._settle_timer is None:  # the first step since the last redraw
                 resumed = now - self._settled_at < RESUMED_S
                 self._settle_s = SETTLE_MAX_S if resumed else SETTLE_S
-            self._drag_until = now + self._settle_s
-            if self._settle_timer is None:
                 self._settle_timer = threading.Timer(self._settle_s, self._settled)
                 self._settle_timer.daemon = True
                 self._settle_timer.start()
+            self._drag_until = now + self._settle_s
 
     @property
     def dragging(self) -> bool:

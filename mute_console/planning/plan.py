@@ -186,10 +186,12 @@ WHALE_CLOCK_MARGIN_H = 1.0
 resamples the same tracks; one sailing beyond them extends them this far past its own ETA."""
 
 
-def _clock_times(times_s: np.ndarray, end_s: float) -> np.ndarray:
-    """``times_s`` (s, at least two) continued at their last step to at least ``end_s`` (s)."""
+def _clock_times(times_s: np.ndarray, last_s: float) -> np.ndarray:
+    """``times_s`` (s, at least two) continued at their last step to at least
+    :data:`WHALE_CLOCK_MARGIN_H` past ``last_s`` (s)."""
     t = np.asarray(times_s, dtype=float)
     step = float(t[-1] - t[-2])
+    end_s = last_s + WHALE_CLOCK_MARGIN_H * 3600.0
     extra = max(0, math.ceil((end_s - t[-1]) / step - 1e-9))
     return np.r_[t, t[-1] + step * np.arange(1, extra + 1)]
 
@@ -214,7 +216,12 @@ def _tables_source(route_xy: np.ndarray, sample_times_s: np.ndarray) -> SpeedPro
             p.sample_times_s, sample_times_s
         ):
             return p
-    computed = [p for p in same_route if p.tables_interpolated == 0.0]
+    return _widest_computed(same_route)
+
+
+def _widest_computed(problems: list[SpeedProblem]) -> SpeedProblem | None:
+    """The first of ``problems`` with computed (not interpolated) tables and the widest speed bounds."""
+    computed = [p for p in problems if p.tables_interpolated == 0.0]
     return max(computed, key=lambda p: p.speed_max_kn - p.speed_min_kn, default=None)
 
 
@@ -223,9 +230,7 @@ def _remember(problem: SpeedProblem) -> None:
         _RECENT.remove(problem)
     _RECENT.append(problem)
     while len(_RECENT) > RECENT_PROBLEMS:
-        # drop the oldest, but keep the one :func:`_tables_source` would resample from
-        computed = [p for p in reversed(_RECENT) if p.tables_interpolated == 0.0]
-        keep = max(computed, key=lambda p: p.speed_max_kn - p.speed_min_kn, default=None)
+        keep = _widest_computed(_RECENT[::-1])  # drop the oldest, but not the one to resample from
         victim = next(p for p in _RECENT if p is not keep)
         _RECENT.remove(victim)
 
@@ -269,8 +274,7 @@ def what_if_whales(
     clock = reuse.clock
     t = np.asarray(clock.times_s, dtype=float)
     if t.size >= 2 and t[-1] < float(times_s[-1]) - 1e-6:
-        end = float(times_s[-1]) + WHALE_CLOCK_MARGIN_H * 3600.0
-        longer = whales_for_scenario(scenario, env, _clock_times(t, end))
+        longer = whales_for_scenario(scenario, env, _clock_times(t, float(times_s[-1])))
         if not np.allclose(longer.xy_m[:, : t.size], clock.xy_m, rtol=0.0, atol=1e-6):
             fresh = whales_for_scenario(scenario, env, times_s)  # another whale model: start afresh
             return fresh, fresh
@@ -357,8 +361,7 @@ def plan_scenario(
     elif what_if and reuse is not None and reuse.clock.times_s.size >= 2:
         whales, clock = what_if_whales(reuse, scenario, env, samples.times_s)
     elif samples.times_s.size >= 2:  # the tracks go on past the ETA, for what-ifs arriving later
-        end = float(samples.times_s[-1]) + WHALE_CLOCK_MARGIN_H * 3600.0
-        clock = whales_for_scenario(scenario, env, _clock_times(samples.times_s, end))
+        clock = whales_for_scenario(scenario, env, _clock_times(samples.times_s, float(samples.times_s[-1])))
         whales = clock.head(samples.times_s.size)
     else:
         whales = clock = whales_for_scenario(scenario, env, samples.times_s)
@@ -370,9 +373,10 @@ def plan_scenario(
     t = time.perf_counter()
     target = clock if objective_whales is None else objective_whales
     # the route's cost raster weighs the whales over the voyage only, not the clock's margin
-    route_target = (
-        route_whales if route_whales is not None else (whales if objective_whales is None else target)
-    )
+    if route_whales is not None:
+        route_target = route_whales
+    else:
+        route_target = whales if objective_whales is None else objective_whales
     if route is None:
         route = (
             reuse.route

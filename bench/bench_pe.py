@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _figures import Curve, radial_tl_figure  # bench/_figures.py (the script folder is on sys.path)
 from numpy.typing import NDArray
 
 from mute_console.acoustics.propagation import (
@@ -164,41 +165,14 @@ def _figure(
     tl_p: NDArray[np.float64],
     meta: dict[str, Any],
 ) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    show = [f for f in (25.0, 63.0, 160.0, 400.0) if f in bands_hz] or bands_hz[:4]
-    fig, axes = plt.subplots(len(show) + 1, 2, figsize=(11, 2.4 * (len(show) + 1)), sharex=True)
-    for col, z in enumerate((1.0, 8.0)):
-        iz = int(np.argmin(np.abs(depths - z)))
-        ax = axes[0, col]
-        ax.fill_between(renv.range_m / 1000, renv.depth_m, renv.depth_m.max() * 1.05, color="peru")
-        ax.axhline(depths[iz], color="k", lw=0.6, ls=":")
-        ax.invert_yaxis()
-        ax.set_ylabel("depth (m)")
-        ax.set_title(
-            f"Haro Strait radial, bearing {meta['bearing_deg']:g} deg; receivers at {depths[iz]:g} m"
-        )
-        for row, f in enumerate(show, start=1):
-            ib = bands_hz.index(f)
-            ax = axes[row, col]
-            ax.plot(ranges / 1000, tl_b[ib, iz], label="Bellhop (image mode)", lw=1)
-            ax.plot(ranges / 1000, tl_p[ib, iz], label="RAM PE (band average)", lw=1)
-            ax.set_ylabel(f"TL {f:g} Hz (dB)")
-            ax.invert_yaxis()
-            if row == 1 and col == 0:
-                ax.legend(fontsize=8)
-    for ax in axes[-1]:
-        ax.set_xlabel("range (km)")
     src = meta["source"]
-    fig.suptitle(
-        f"Band TL from a 6 m source at {src['lat']:.3f} N {-src['lon']:.3f} W: Bellhop vs RAM PE", fontsize=10
-    )
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    radial_tl_figure(
+        path, renv, ranges, depths, bands_hz,
+        [f for f in (25.0, 63.0, 160.0, 400.0) if f in bands_hz] or bands_hz[:4],
+        [Curve("Bellhop (image mode)", tl_b), Curve("RAM PE (band average)", tl_p)],
+        f"Haro Strait radial, bearing {meta['bearing_deg']:g} deg",
+        f"Band TL from a 6 m source at {src['lat']:.3f} N {-src['lon']:.3f} W: Bellhop vs RAM PE",
+    )  # fmt: skip
 
 
 def main() -> None:

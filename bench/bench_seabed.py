@@ -1,10 +1,12 @@
 """Seabed sensitivity: the C1 ship's received level 2 km away in Haro Strait at 8 m depth, per seabed.
 
-Direct Bellhop runs (the default table's model: arrivals, surface images at both ends) on 36
-radials from a ship at 48.5583 N, 123.2036 W (Haro Strait), one run per seabed choice: each
-uniform half-space of ``SEABED_TYPES`` and the regional model. Prints, per choice, the broadband
-received level (dB re 1 uPa) at 2 km and 8 m depth on every radial where that point is water:
-median and range over bearings, and the change from uniform sand.
+Direct runs of the default table's model (adiabatic modes below 100 Hz, Bellhop arrivals with
+surface images at both ends above; for a seabed with shear, which the modes do not take, Bellhop
+in every band, as each row's ``model`` says) on 36 radials from a ship at 48.5583 N, 123.2036 W
+(Haro Strait), one run per seabed choice: each uniform half-space of ``SEABED_TYPES`` and the
+regional model. Prints, per choice, the broadband received level (dB re 1 uPa) at 2 km and 8 m
+depth on every radial where that point is water: median and range over bearings, and the change
+from uniform sand.
 
 ``--elastic`` adds three elastic half-spaces that are not in the regional model, to show what a
 rock seabed would do: ``limestone`` and ``basalt`` (Jensen et al. 2011, table 1.3: c_p 3000 and
@@ -62,7 +64,8 @@ ELASTIC: dict[str, Seabed] = {
     ),
 }
 """Elastic half-spaces of ``--elastic`` (module doc)."""
-OPTIONS = {"method": "arrivals", "beams": 8000, "fan_split_deg": 30.0, "steep_beam_ratio": 0.25}
+OPTIONS = DEFAULT_TL_SETTINGS.model_options_dict
+RAY_OPTIONS = {k: v for k, v in OPTIONS.items() if k != "crossover_hz" and not k.startswith("modes_")}
 
 
 def main() -> None:
@@ -78,24 +81,31 @@ def main() -> None:
     ship = Ship(ship_class="other", speed_kn=12.7, length_m=684.97 * M_PER_FT)  # 684.97 ft
     bands = DEFAULT_TL_SETTINGS.bands
     sl = get_source_model("jomopans-echo").band_levels_db(ship, bands)
-    model = get_model(DEFAULT_TL_SETTINGS.model, **OPTIONS)
+    models = {
+        DEFAULT_TL_SETTINGS.model: get_model(DEFAULT_TL_SETTINGS.model, **OPTIONS),
+        "bellhop-multiband": get_model("bellhop-multiband", **RAY_OPTIONS),
+    }
     choices: dict[str, dict[str, object]] = {name: {"seabed": bed} for name, bed in SEABED_TYPES.items()}
     choices["salish-sea-regions"] = {"seabed_model": "salish-sea-regions"}
     if args.elastic:
         choices.update({name: {"seabed": bed} for name, bed in ELASTIC.items()})
-    rows: dict[str, dict[str, float | int]] = {}
+    rows: dict[str, dict[str, float | int | str]] = {}
     t0 = time.perf_counter()
     for name, change in choices.items():
         settings = DEFAULT_TL_SETTINGS.with_changes(**{"radius_km": 3.0, "seabed_model": "uniform", **change})
+        elastic = settings.seabed_model == "uniform" and settings.seabed.shear_speed_m_s > 0.0
+        model_name = "bellhop-multiband" if elastic else DEFAULT_TL_SETTINGS.model
+        model = models[model_name]
         levels = []
         for radial in radials_for_source(env, settings, source):
             if radial.env is None or radial.env.max_range_m < RANGE_M:
                 continue
             tl = band_transmission_loss(model, radial.env, bands, [RANGE_M], [DEPTH_M], mode="image")[:, 0, 0]
-            if np.all(np.isfinite(tl)):
+            if not np.any(np.isnan(tl)):  # +inf: no field in that band, nothing to add
                 levels.append(float(power_sum_db(sl - tl)))
         lv = np.array(levels)
         rows[name] = {
+            "model": model_name,
             "n_bearings": int(lv.size),
             "median_db": round(float(np.median(lv)), 2),
             "min_db": round(float(lv.min()), 2),

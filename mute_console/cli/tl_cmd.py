@@ -110,6 +110,13 @@ def _add_precompute(actions: argparse._SubParsersAction[argparse.ArgumentParser]
     r.add_argument("--retry-failed", action="store_true", help="recompute sources recorded as failed")
     r.add_argument("--keep-parts", action="store_true", help="keep <out>.parts/ after assembling")
     r.add_argument("--force", action="store_true", help="recompute every source even if already done")
+    r.add_argument(
+        "--reuse-bands-from",
+        type=Path,
+        metavar="TABLE",
+        help="copy the ray bands of this Bellhop table (same settings, the hybrid's ray model) and "
+        "compute only the modes' low bands; give it again when resuming",
+    )
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_json_flag(p)
     p.set_defaults(func=_precompute)
@@ -165,6 +172,7 @@ def _precompute(args: argparse.Namespace) -> int:
         retry_failed=args.retry_failed,
         keep_parts=args.keep_parts,
         force=args.force,
+        reuse_from=args.reuse_bands_from,
     )
     if args.json:
         print_json(report.to_dict())

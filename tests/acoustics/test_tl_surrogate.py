@@ -311,3 +311,47 @@ def test_the_shipped_tables_codes_are_cached_uncompressed_and_only_for_that_file
     blocked.write_text("")
     monkeypatch.setenv("MUTE_CACHE_DIR", str(blocked))  # no cache can be made: the file is read
     assert np.array_equal(codes(shipped), reference)
+
+
+def test_a_cell_with_no_field_in_some_bands_still_carries_the_others() -> None:
+    """decode_codes: water where any band hears the ship; the deaf bands read the cap, the others stay."""
+    from mute_console.acoustics.tl_table.records import TL_FILL, TL_NO_FIELD
+    from mute_console.acoustics.tl_table.surrogate_kernel import decode_codes
+
+    quantum, cap = np.float32(0.1), 200.0
+    raw = np.array(
+        [[[[[800, 900, 1000]], [[700, 800, 900]]]]], np.int16
+    )  # [source, bearing, band, depth, range]
+    raw[0, 0, 0, 0, 1] = TL_NO_FIELD  # band 0 cut off at the middle range
+    raw[0, 0, :, 0, 2] = TL_NO_FIELD  # every band deaf at the last range
+    codes = np.empty((3, 2), np.int16)
+    water = np.empty(3)
+    ranges = np.array([100.0, 200.0, 300.0])
+    decode_codes(
+        raw, int(TL_FILL), int(TL_NO_FIELD), quantum, cap, ranges, np.array([[1000.0]]), codes, water
+    )
+    np.testing.assert_array_equal(water, [1.0, 1.0, 0.0])
+    np.testing.assert_array_equal(codes[:, 1], [700, 800, 2000])  # band 1 keeps its TL at the middle range
+    np.testing.assert_array_equal(codes[:, 0], [800, 2000, 2000])  # band 0 reads the cap where it is deaf
+
+
+def test_a_band_without_field_in_one_corner_leaves_the_other_bands_alone(table: TLTable) -> None:
+    """Per-band masking: a band at the cap in one water cell interpolates over the other cells, and
+    the other bands keep every cell (a modal band cut off past a sill must not move the ray bands)."""
+    plain = GriddedSurrogate(table, n_nearest=1)
+    deaf = GriddedSurrogate(table, n_nearest=1)
+    src = table.source_xy[0]
+    rcv = _at(src, float(table.bearings_deg[0]) + 2.0, 1500.0)[None, :]
+    ship = src[None, :]
+    before = plain.tl_db(ship, rcv, 10.0)
+    # band 0 has no field along the first of the two bracketing radials; band 1 and the water
+    # weights stay as they were
+    deaf._codes[0, 0, :, :, 0] = deaf._cap_code
+    after = deaf.tl_db(ship, rcv, 10.0)
+    np.testing.assert_allclose(after[..., 1:], before[..., 1:], atol=1e-4)
+    # read from the other radial alone (the analytic field hardly depends on bearing), no cap mixed in
+    np.testing.assert_allclose(after[..., 0], before[..., 0], atol=3.0)
+    np.testing.assert_allclose(deaf.tl_db_numpy(ship, rcv, 10.0), after, atol=1e-3)
+    everywhere = GriddedSurrogate(table, n_nearest=1)
+    everywhere._codes[0, :, :, :, 0] = everywhere._cap_code
+    np.testing.assert_allclose(everywhere.tl_db(ship, rcv, 10.0)[..., 0], deaf.cap_db, atol=1e-3)

@@ -425,3 +425,51 @@ def test_cli_precompute_json(tmp_path: Path, capsys: pytest.CaptureFixture[str])
         if off:  # offset sources only where inside the corridor, in water
             assert shapely.contains_xy(env.corridor, x, y) and env.is_water_xy(x, y)
     assert cli_main(["tl", "precompute", "--bands", "123", "--out", str(out)]) == 2
+
+
+def test_a_hybrid_table_reuses_the_ray_bands_of_a_bellhop_table(tmp_path: Path) -> None:
+    """``reuse_from``: the ray bands are copied, the low bands computed; the result equals a full run."""
+    rays = TINY.with_changes(
+        model="bellhop-multiband", model_options=(("beams", 200), ("method", "arrivals")), mode="image",
+        bands_hz=(50.0, 125.0, 1000.0), max_sources=2, n_radials=3,
+    )  # fmt: skip
+    hybrid = rays.with_changes(
+        model="modes-bellhop",
+        model_options=(*rays.model_options, ("crossover_hz", 100.0), ("modes_frequencies_per_band", 3)),
+    )
+    lender = tmp_path / "rays.nc"
+    precompute(rays, lender, workers=1, progress=False)
+    reused = precompute(hybrid, tmp_path / "reused.nc", workers=1, progress=False, reuse_from=lender)
+    full = precompute(hybrid, tmp_path / "full.nc", workers=1, progress=False)
+    assert reused.assembled and full.assembled and reused.content_hash == full.content_hash
+    a, b, c = (load_tl_table(p) for p in (tmp_path / "reused.nc", tmp_path / "full.nc", lender))
+    np.testing.assert_array_equal(a.tl_codes(), b.tl_codes())
+    np.testing.assert_array_equal(a.tl_codes()[:, :, 1:], c.tl_codes()[:, :, 1:])  # 125 Hz, 1 kHz copied
+    assert not np.array_equal(a.tl_codes()[:, :, 0], c.tl_codes()[:, :, 0])  # 50 Hz from the modes
+    run = json.loads(a.attrs["run_json"])
+    assert run["reused_bands"]["bands_hz"] == [125.0, 1000.0]
+    assert run["reused_bands"]["from_content_hash"] == c.content_hash
+    # a lender computed with other settings is refused, naming the difference
+    other = rays.with_changes(n_radials=4)
+    precompute(other, tmp_path / "other.nc", workers=1, progress=False)
+    with pytest.raises(MuteError, match="n_radials"):
+        precompute(hybrid, tmp_path / "x.nc", workers=1, progress=False, reuse_from=tmp_path / "other.nc")
+    with pytest.raises(MuteError, match="modes-bellhop"):
+        precompute(rays, tmp_path / "y.nc", workers=1, progress=False, reuse_from=lender)
+
+
+def test_cli_reuse_bands_from_a_missing_or_unfit_table_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    base = ["tl", "precompute", "--limit-sources", "1", "--radials", "2", "--radius-km", "2"]
+    base += ["--bands", "50", "125", "--workers", "1", "--no-progress", "--out", str(tmp_path / "t.nc")]
+    assert cli_main([*base, "--reuse-bands-from", str(tmp_path / "missing.nc")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing.nc" in err[0] and "Traceback" not in err[0]
+    other = tmp_path / "analytic.nc"  # a table of another model lends nothing
+    assert cli_main(["tl", "precompute", "--model", "analytic", *base[2:-1], str(other)]) == 0
+    capsys.readouterr()
+    assert cli_main([*base, "--reuse-bands-from", str(other)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot lend its bands" in err[0]
+    assert not (tmp_path / "t.nc").exists()

@@ -223,7 +223,7 @@ def test_a_replan_waiting_for_the_trade_off_says_so(env, field, plan: Plan) -> N
 
 def test_the_trade_off_stops_when_cancelled(env, field, plan: Plan) -> None:
     """Cancel trade-off: the computation stops at its next check, says so and lets go of the planning lock."""
-    from mute_console.console.replan import PLANNING
+    from mute_console.console.replan import PLANNING, TRADEOFF_HOLDER
     from mute_console.console.session import ConsoleSession
     from mute_console.console.tradeoff_job import TradeoffJob
 
@@ -236,7 +236,10 @@ def test_the_trade_off_stops_when_cancelled(env, field, plan: Plan) -> None:
         assert job.start(half_range_h=2.0, step_min=15.0)
         assert job.cancel()
         assert job.wait(60.0)
-        assert job.status.state == "cancelled" and job.result is None and PLANNING.holder == ""
+        assert job.status.state == "cancelled" and job.result is None
+        # the trade-off holds the lock no more (the session's own background preparation of the
+        # what-ifs may: on a loaded machine it is still running when the cancel lands)
+        assert PLANNING.holder != TRADEOFF_HOLDER
         assert [e.outcome for e in session.audit.entries() if e.action == "trade-off"] == ["cancelled"]
     finally:
         session.close()

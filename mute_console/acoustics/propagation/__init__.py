@@ -1,8 +1,10 @@
 """Propagation models behind one interface (see :mod:`.base`); importing this registers them all."""
 
+from mute_console.acoustics.propagation.adiabatic_modes import AdiabaticModesModel
 from mute_console.acoustics.propagation.analytic import SphericalCylindricalModel
 from mute_console.acoustics.propagation.base import (
     INTERFERENCE_MODES,
+    CoherentBandModel,
     Interference,
     InvalidEnvironmentError,
     MultiBandPropagationModel,
@@ -19,16 +21,20 @@ from mute_console.acoustics.propagation.base import (
 )
 from mute_console.acoustics.propagation.bellhop import BeamTracerModel, BellhopModel
 from mute_console.acoustics.propagation.bellhop_arrivals import BellhopMultiBandModel
+from mute_console.acoustics.propagation.hybrid import ModesBellhopModel
 from mute_console.acoustics.propagation.pelagic_model import PelagicKrakenModel, PelagicModel
 from mute_console.acoustics.propagation.ram_pe import RamPEModel
 
 __all__ = [
     "INTERFERENCE_MODES",
+    "AdiabaticModesModel",
     "BeamTracerModel",
     "BellhopModel",
     "BellhopMultiBandModel",
+    "CoherentBandModel",
     "Interference",
     "InvalidEnvironmentError",
+    "ModesBellhopModel",
     "MultiBandPropagationModel",
     "PelagicKrakenModel",
     "PelagicModel",

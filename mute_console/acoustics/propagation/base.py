@@ -281,6 +281,51 @@ class MultiBandPropagationModel(PropagationModel):
         """Band TL (dB) ``[n_band, n_depth, n_range]``: ranges (m) > 0, depths (m) >= 0."""
 
 
+class CoherentBandModel(MultiBandPropagationModel):
+    """A full-wave model whose band TL is the intensity mean of its coherent field over each band.
+
+    Subclasses implement :meth:`transmission_loss` for ``mode="coherent"`` and set
+    ``frequencies_per_band`` (used when the caller asks for one frequency per band: a single
+    frequency would keep its interference nulls) and ``last_cpu_s`` (CPU s of the last call).
+    The band TL adds band-averaged absorption over the horizontal range once; ``mode``
+    ``"coherent"`` and ``"image"`` both mean this average (the surface images at both ends are
+    in the field itself), the ray notions are refused.
+    """
+
+    frequencies_per_band: int
+    last_cpu_s: float
+
+    def band_transmission_loss(
+        self,
+        env: RadialEnvironment,
+        bands: BandSet,
+        ranges_m: ArrayLike,
+        depths_m: ArrayLike,
+        *,
+        mode: Interference = "image",
+        frequencies_per_band: int = 1,
+        absorption: AbsorptionFormula = "francois-garrison",
+    ) -> NDArray[np.float64]:
+        """Band TL (dB) ``[n_band, n_depth, n_range]``, one coherent run per band's frequencies."""
+        if mode not in ("coherent", "image"):
+            raise InvalidEnvironmentError(
+                f"{self.name} band TL is the band-averaged coherent field (mode 'coherent' or "
+                f"'image'), not {mode!r}"
+            )
+        _, r, z = as_request(bands.centre_hz, ranges_m, depths_m)
+        n_sub = self.frequencies_per_band if frequencies_per_band == 1 else int(frequencies_per_band)
+        freqs, lo, hi = subband_edges(bands, n_sub)
+        out = np.empty((freqs.size, z.size, r.size))
+        cpu = 0.0
+        for b in range(len(bands)):
+            sub = slice(b * n_sub, (b + 1) * n_sub)
+            out[sub] = self.transmission_loss(env, freqs[sub], r, z, mode="coherent", volume_absorption=False)
+            cpu += self.last_cpu_s
+        self.last_cpu_s = cpu
+        out += radial_absorption_db(env, lo, hi, r, absorption)[:, None, :]
+        return average_subbands(out, len(bands))
+
+
 class TLFunction(Protocol):
     """Signature of a plain-function model for :func:`register_function_model`."""
 
@@ -521,17 +566,24 @@ def band_transmission_loss(
         volume_absorption=False,
         band_edges_hz=np.stack([sub_lo, sub_hi], axis=1) if mode == "semicoherent" else None,
     )
-    absorption_db = band_absorption_loss_db(
-        sub_lo,
-        sub_hi,
-        r,
-        absorption,
-        temperature_c=env.temperature_c,
-        salinity_psu=env.salinity_psu,
-        depth_m=env.absorption_depth_m,
-        ph=env.ph,
-    )
+    absorption_db = radial_absorption_db(env, sub_lo, sub_hi, r, absorption)
     return average_subbands(tl + absorption_db[:, None, :], len(bands))
+
+
+def radial_absorption_db(
+    env: RadialEnvironment,
+    lower_hz: NDArray[np.float64],
+    upper_hz: NDArray[np.float64],
+    ranges_m: NDArray[np.float64],
+    formula: AbsorptionFormula,
+) -> NDArray[np.float64]:
+    """Band-averaged volume absorption (dB) ``[n_band, n_range]`` over horizontal ranges (m), in the
+    radial's water (temperature, salinity, pH, half its mean depth)."""
+    return band_absorption_loss_db(
+        lower_hz, upper_hz, ranges_m, formula,
+        temperature_c=env.temperature_c, salinity_psu=env.salinity_psu,
+        depth_m=env.absorption_depth_m, ph=env.ph,
+    )  # fmt: skip
 
 
 def subband_edges(

@@ -34,23 +34,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mute_console.acoustics.absorption import AbsorptionFormula, band_absorption_loss_db
-from mute_console.acoustics.bands import BandSet
 from mute_console.acoustics.propagation.base import (
+    CoherentBandModel,
     Interference,
     InvalidEnvironmentError,
-    MultiBandPropagationModel,
     PropagationError,
     RadialEnvironment,
     as_request,
-    average_subbands,
+    radial_absorption_db,
     register_model,
-    subband_edges,
 )
 
 
 @register_model
-class RamPEModel(MultiBandPropagationModel):
+class RamPEModel(CoherentBandModel):
     """RAM split-step Pade parabolic equation (``easypyram``), coherent, range dependent.
 
     Options: ``n_pade`` Pade terms (8); ``range_step_wavelengths`` (0.5) and
@@ -183,57 +180,10 @@ class RamPEModel(MultiBandPropagationModel):
         for i, freq in enumerate(f):
             tl = self._field_tl(env, float(freq), r_in, z)
             if volume_absorption:
-                tl = (
-                    tl
-                    + self._absorption(env, np.array([freq]), np.array([freq]), r_in, "francois-garrison")[0]
-                )
+                one = np.array([freq])
+                tl = tl + radial_absorption_db(env, one, one, r_in, "francois-garrison")[0]
             out[i][:, inside] = np.where(mask, tl, np.nan)
         return out
-
-    def band_transmission_loss(
-        self,
-        env: RadialEnvironment,
-        bands: BandSet,
-        ranges_m: ArrayLike,
-        depths_m: ArrayLike,
-        *,
-        mode: Interference = "image",
-        frequencies_per_band: int = 1,
-        absorption: AbsorptionFormula = "francois-garrison",
-    ) -> NDArray[np.float64]:
-        """Band TL (dB) ``[n_band, n_depth, n_range]``: intensity mean of the coherent field over each band.
-
-        ``frequencies_per_band`` of 1 means the model's own
-        ``frequencies_per_band`` (a single frequency would keep its
-        interference nulls). Absorption is band-averaged over the horizontal range.
-        """
-        if mode not in ("coherent", "image"):
-            raise InvalidEnvironmentError(
-                "ram-pe band TL is the band-averaged coherent field (mode 'coherent' or 'image'), "
-                f"not {mode!r}"
-            )
-        _, r, z = as_request(bands.centre_hz, ranges_m, depths_m)
-        n_sub = self.frequencies_per_band if frequencies_per_band == 1 else int(frequencies_per_band)
-        freqs, lo, hi = subband_edges(bands, n_sub)
-        tl = self.transmission_loss(env, freqs, r, z, mode="coherent", volume_absorption=False)
-        cpu = self.last_cpu_s
-        tl = tl + self._absorption(env, lo, hi, r, absorption)[:, None, :]
-        self.last_cpu_s = cpu
-        return average_subbands(tl, len(bands))
-
-    @staticmethod
-    def _absorption(
-        env: RadialEnvironment,
-        lo: NDArray[np.float64],
-        hi: NDArray[np.float64],
-        r: NDArray[np.float64],
-        formula: AbsorptionFormula,
-    ) -> NDArray[np.float64]:
-        return band_absorption_loss_db(
-            lo, hi, r, formula,
-            temperature_c=env.temperature_c, salinity_psu=env.salinity_psu,
-            depth_m=env.absorption_depth_m, ph=env.ph,
-        )  # fmt: skip
 
     def describe(self) -> dict[str, Any]:
         """The model's options (JSON-ready)."""

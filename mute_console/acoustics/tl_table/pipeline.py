@@ -23,11 +23,16 @@ sources count as done (``retry_failed=True`` recomputes them). When every
 source has a part, the parts are assembled into the table (:mod:`.store`) and
 the part folder is removed, unless a source failed or ``keep_parts``.
 A lock file stops two runs from sharing a part folder.
+
+``reuse_from`` (:func:`reusable_bands`): with a hybrid model (``modes-bellhop``), the
+ray bands of an existing table computed with the same settings and the hybrid's ray
+model are copied into each source's task, and only the low bands are run.
 """
 
 from __future__ import annotations
 
 import fcntl
+import json
 import logging
 import multiprocessing
 import os
@@ -48,7 +53,7 @@ import netCDF4
 import numpy as np
 from tqdm import tqdm
 
-from mute_console.acoustics.propagation import MultiBandPropagationModel, get_model
+from mute_console.acoustics.propagation import ModesBellhopModel, MultiBandPropagationModel, get_model
 from mute_console.acoustics.tl_table.geometry import (
     Radial,
     radial_cost,
@@ -67,11 +72,14 @@ from mute_console.acoustics.tl_table.records import (
 from mute_console.acoustics.tl_table.settings import DEFAULT_TL_SETTINGS, TLTableSettings
 from mute_console.acoustics.tl_table.store import (
     DEFAULT_TABLE_PATH,
+    TLTable,
     assemble,
     content_hash,
+    load_tl_table,
     machine_info,
     part_path,
     provenance,
+    staleness,
     valid_part,
     write_part,
 )
@@ -266,6 +274,36 @@ def _run_dask(tasks: Sequence[SourceTask], client: Client, own: bool) -> Iterato
             client.close()
 
 
+# ------------------------------------------------------------------ reuse
+def reusable_bands(settings: TLTableSettings, table: TLTable) -> tuple[int, ...]:
+    """Indices of ``settings``' bands that ``table`` already holds, computed as ``settings`` would.
+
+    ``settings`` must name the hybrid ``modes-bellhop`` model and ``table`` must
+    have been computed with the hybrid's ray model (``bellhop-multiband``, the same
+    options) and otherwise the very same settings: then its bands at and above the
+    crossover are what the hybrid computes (a band's TL does not depend on the
+    other bands run with it). Anything else is a :class:`MuteError` naming the
+    difference.
+    """
+    model = get_model(settings.model, **settings.model_options_dict)
+    if not isinstance(model, ModesBellhopModel):
+        raise MuteError(f"reusing bands needs the hybrid model 'modes-bellhop', not {settings.model!r}")
+    old = table.settings
+    ray_options = tuple(
+        (k, v) for k, v in settings.model_options if k != "crossover_hz" and not k.startswith("modes_")
+    )
+    expected = settings.with_changes(model="bellhop-multiband", model_options=ray_options)
+    if old != expected:
+        diff = [k for k in asdict(expected) if asdict(expected)[k] != asdict(old)[k]]
+        raise MuteError(f"table {table.path} cannot lend its bands: its settings differ in {', '.join(diff)}")
+    reason = staleness(old, table.content_hash, table.provenance, old)
+    if reason:
+        raise MuteError(f"table {table.path} cannot lend its bands: it is stale ({reason})")
+    if np.any(table.source_status == SOURCE_FAILED):
+        raise MuteError(f"table {table.path} has failed sources; its bands cannot be reused")
+    return tuple(int(b) for b in np.flatnonzero(~model.low_band_mask(settings.bands)))
+
+
 # ------------------------------------------------------------------ pipeline
 def precompute(
     settings: TLTableSettings = DEFAULT_TL_SETTINGS,
@@ -279,6 +317,7 @@ def precompute(
     force: bool = False,
     stop_after: int | None = None,
     env: Environment | None = None,
+    reuse_from: str | os.PathLike[str] | None = None,
 ) -> PrecomputeReport:
     """Compute (or resume) the table for ``settings`` into ``out`` (default ``assets/tl_table.nc``).
 
@@ -288,7 +327,8 @@ def precompute(
     recorded as failed. ``keep_parts``: keep the part folder after assembly.
     ``force``: recompute even if ``out`` is already current. ``stop_after``:
     compute at most this many sources in this run, then stop (the table is
-    assembled only once every source is done).
+    assembled only once every source is done). ``reuse_from``: an existing table
+    whose ray bands are copied (:func:`reusable_bands`); give it again on a resume.
     """
     t0 = time.perf_counter()
     try:  # an unknown model, a bad option or a mode the model cannot run fails here, not in every worker
@@ -340,6 +380,15 @@ def precompute(
         if existing == chash and not (retry_failed and has_failed):
             return report(n_sources=len(sources), n_done_before=len(sources), up_to_date=True)
     radials: list[tuple[Radial, ...]] = [tuple(radials_for_source(env, settings, s)) for s in sources]
+    lender: TLTable | None = None
+    reused: tuple[int, ...] = ()
+    if reuse_from is not None:
+        lender = load_tl_table(reuse_from, expected=None, on_stale="ignore")
+        reused = reusable_bands(settings, lender)
+        if lender.n_sources != len(sources):
+            raise MuteError(
+                f"table {lender.path} has {lender.n_sources} sources, these settings {len(sources)}"
+            )
     parts.mkdir(parents=True, exist_ok=True)
     with _folder_lock(parts):
         removed = remove_partials(parts)
@@ -356,7 +405,17 @@ def precompute(
         )
         if stop_after is not None:
             todo = todo[: max(0, stop_after)]
-        tasks = [SourceTask(i, chash, settings, radials[i]) for i in todo]
+        tasks = [
+            SourceTask(
+                i,
+                chash,
+                settings,
+                radials[i],
+                reused_codes=None if lender is None else lender.tl_codes(i),
+                reused_bands=reused,
+            )
+            for i in todo
+        ]
         n_computed = n_failed = n_retried = 0
         compute_s = 0.0
         failed: list[dict[str, Any]] = []
@@ -413,6 +472,15 @@ def precompute(
             "n_computed_last_run": n_computed,
             "machine": machine_info(),
         }
+        if lender is not None:
+            run_info["reused_bands"] = {
+                "from_table": str(lender.path),
+                "from_content_hash": lender.content_hash,
+                "from_code_fingerprint": json.loads(lender.attrs.get("provenance_info_json", "{}")).get(
+                    "code_fingerprint"
+                ),
+                "bands_hz": [float(settings.bands.nominal_hz[b]) for b in reused],
+            }
         assemble(
             out_path,
             parts,

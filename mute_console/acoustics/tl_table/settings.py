@@ -260,10 +260,14 @@ class TLTableSettings:
 
 DEFAULT_TL_SETTINGS = TLTableSettings(
     depths_m=(1.0, 2.0, 4.0, 8.0, 12.0, 20.0, 30.0, 50.0, 75.0, 100.0),
+    model="modes-bellhop",
     model_options=(
         ("beams", 8000),
+        ("crossover_hz", 100.0),
         ("fan_split_deg", 30.0),
         ("method", "arrivals"),
+        ("modes_frequencies_per_band", 12),
+        ("modes_max_phase_speed_m_s", 5000.0),
         ("steep_beam_ratio", 0.25),
     ),
     mode="image",
@@ -271,10 +275,13 @@ DEFAULT_TL_SETTINGS = TLTableSettings(
 )
 """The shipped table ``assets/tl_table.nc``: 101 sources every 3 km on the outbound centreline, 36
 radials of up to 100 km, 30 bands, 127 ranges x 10 depths (1-100 m, dense near the surface),
-``bellhop-multiband`` from arrivals (8000 beams, split fans), the surface image applied at the
-receiver as well as the source (``mode="image"``), the seabed of each region along the radial
-(``salish-sea-regions``), 0.1 dB int16.
+``modes-bellhop``: adiabatic normal modes for the nine bands 12.5-80 Hz (12 frequencies per band,
+trapped and leaky modes to 5000 m/s), ``bellhop-multiband`` from arrivals (8000 beams, split fans)
+from 100 Hz up with the surface image applied at the receiver as well as the source
+(``mode="image"``), the seabed of each region along the radial (``salish-sea-regions``), 0.1 dB int16.
 
-Measured cost: about 1000 CPU-s per source (650-3000 s), ~28 CPU-h for the table, computed over
-several sessions with resume (``docs/tl_table.md``); the file is ~59 MB.
+Measured cost of the ray bands: about 1000 CPU-s per source (650-3000 s), ~28 CPU-h for the
+table, computed over several sessions with resume (``docs/tl_table.md``); the modes' bands are
+computed in minutes and the ray bands can be copied from a Bellhop table with the same settings
+(``mute tl precompute --reuse-bands-from``).
 """

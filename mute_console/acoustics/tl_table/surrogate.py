@@ -26,12 +26,15 @@
    The source's answer blends linearly from *near* at ``r_s <= d_k / 2`` to
    *far* at ``r_s >= 2 d_k``.
 3. **Water-only interpolation.** Cells with no sound (land, beyond a radial's
-   end, zero field: the *cap*) get no interpolation weight and the others
-   are renormalised, and a source whose lookup falls entirely on cap cells
-   drops out of the source blend, so a cap never leaks into a water value
-   (blending 80 dB with a 200 dB cap would say 140 dB). A receiver beyond
-   the radial end of both bracketing bearings of every source, or beyond
-   the table radius, gets the cap.
+   end, zero field in every band: the *cap*) get no interpolation weight and
+   the others are renormalised, and a source whose lookup falls entirely on
+   cap cells drops out of the source blend, so a cap never leaks into a water
+   value (blending 80 dB with a 200 dB cap would say 140 dB). The masking is
+   per band: in a cell where only some bands have no field (the modal low bands
+   past a sill, where every mode is cut off) those bands get no weight and the
+   others keep it, so a band interpolates over the cells that hear it. A
+   receiver beyond the radial end of both bracketing bearings of every source,
+   or beyond the table radius, gets the cap.
 4. **Blend.** The sources' answers averaged as intensities (``10^(-TL/10)``,
    an incoherent mean of the two energy estimates) with the weights ``w_k``
    times their water fraction, rather than in dB: a dB mean of a loud and a
@@ -40,9 +43,10 @@
 No-water and no-field cells (done once, at construction):
 
 * +inf (water, zero field) and cells beyond a radial's end (land, grid edge
-  or radius) become the *cap* ``cap_db``: by default
-  ``max(200 dB, the table's largest finite TL)``, so sound does not pass
-  through land.
+  or radius) become the *cap* ``cap_db`` (default 200 dB), so sound does not
+  pass through land; a finite TL above the cap (a band no ship is heard in
+  there: a mode cut off past a sill can read 2000 dB) is clipped to it, so
+  interpolation next to it stays within the cap.
 * NaN below the seabed (a receiver depth deeper than the water at that
   range) takes the TL of the deepest valid depth at that (bearing, band,
   range), so a whale "on the bottom" hears what the deepest water receiver
@@ -76,7 +80,6 @@ from mute_console.acoustics.tl_table.records import TL_FILL, TL_NO_FIELD
 from mute_console.acoustics.tl_table.store import StaleAction, TLTable, load_tl_table
 from mute_console.acoustics.tl_table.surrogate_kernel import (
     decode_codes,
-    max_finite_code,
     n_blocks,
     pair_power,
     pair_tl,
@@ -84,7 +87,7 @@ from mute_console.acoustics.tl_table.surrogate_kernel import (
 from mute_console.errors import MuteError
 
 DEFAULT_CAP_DB = 200.0
-"""Minimum TL (dB) used for receivers behind land, beyond a radial's end, or with zero field."""
+"""TL (dB) for receivers behind land, beyond a radial's end or with zero field; higher TL is clipped to it."""
 
 SPREADING_DB_PER_DECADE = 15.0
 """Spreading coefficient of the range correction (dB per decade of range)."""
@@ -183,12 +186,12 @@ class GriddedSurrogate:
             self.island_fill_cells = island_fill.apply(
                 raw, self.radial_end_m, use, self.ranges_m, float(self._quantum)
             )
-        top = max_finite_code(raw, int(TL_FILL), int(TL_NO_FIELD))
-        max_finite = float(np.float32(top) * self._quantum) if top > int(TL_FILL) else -np.inf
-        self.cap_db = float(max(DEFAULT_CAP_DB, max_finite) if cap_db is None else cap_db)
+        self.cap_db = float(DEFAULT_CAP_DB if cap_db is None else cap_db)
+        self._cap_code = round(self.cap_db / float(self._quantum))
+        """The code the cap is stored as: a band at it has no field in that cell."""
         self._codes = np.empty((use.size, nb, nz, nr, nf), np.int16)
         self._codes2d = self._codes.reshape(-1, nf)  # [cell, band], the kernel's view
-        # per grid cell (flat [source, bearing, depth, range]): 1 where every band hears the ship
+        # per grid cell (flat [source, bearing, depth, range]): 1 where any band hears the ship
         self._water = np.empty(self._codes2d.shape[0])
         decode_codes(
             raw, int(TL_FILL), int(TL_NO_FIELD), self._quantum, self.cap_db, self.ranges_m,
@@ -305,10 +308,11 @@ class GriddedSurrogate:
         """Masked trilinear lookup of rows ``s`` at (range m, bearing deg, depth bracket).
 
         Returns TL ``[n, band]`` and the interpolation weight that fell on water cells
-        (``[n]``, 0-1): cap cells (land, beyond a radial's end, zero field in any band) get no weight and
-        the others are renormalised, so a cap never leaks into a water value. Where no weight is
-        left the TL is the cap. Every receiver must be within a bracketing radial's end
-        (:meth:`_within_radials`); :meth:`_lookup_where`, the only caller, drops the others.
+        (``[n]``, 0-1): cap cells (land, beyond a radial's end, zero field in every band) get no
+        weight and the others are renormalised, so a cap never leaks into a water value; within a
+        water cell a band at the cap gets no weight in that band. Where no weight is left the TL is
+        the cap. Every receiver must be within a bracketing radial's end (:meth:`_within_radials`);
+        :meth:`_lookup_where`, the only caller, drops the others.
         """
         n, nf = s.size, self.bands.index.size
         nb, nr = self.bearings_deg.size, self.ranges_m.size
@@ -337,12 +341,16 @@ class GriddedSurrogate:
                     c += 1
         weights *= self._water[cells]  # no weight on cap cells
         wsum = weights.sum(axis=1)
-        # one gather of the 8 corners, as float32 (the gathers are memory-bound)
-        corners = flat[cells].astype(np.float32)  # int16 codes [n, 8, band]
-        acc = np.einsum("nc,ncf->nf", weights.astype(np.float32), corners, optimize=False) * self._quantum
+        # one gather of the 8 corners (int16 codes [n, 8, band]; the gathers are memory-bound)
+        corners = flat[cells]
+        heard = corners < self._cap_code  # a band at the cap in a water cell: no field in that band
+        band_w = weights[:, :, None] * heard  # [n, 8, band]
+        acc = np.einsum("ncf,ncf->nf", band_w, corners.astype(np.float64), optimize=False) * self._quantum
+        norm = band_w.sum(axis=1)  # [n, band]
         ok = wsum > _MIN_WATER_WEIGHT
-        norm = np.where(ok, wsum, 1.0).astype(np.float32)[:, None]
-        tl = np.where(ok[:, None], acc / norm, np.float32(self.cap_db))  # float32 [n, band]
+        band_ok = ok[:, None] & (norm > _MIN_WATER_WEIGHT)
+        cap = np.float32(self._cap_code * self._quantum)
+        tl = np.where(band_ok, acc / np.where(band_ok, norm, 1.0), cap).astype(np.float32)  # [n, band]
         return tl, np.where(ok, wsum, 0.0)
 
     def _within_radials(

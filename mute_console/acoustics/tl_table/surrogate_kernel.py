@@ -131,13 +131,17 @@ def _lookup(
     iz1: int,
     wz: float,
     quantum: float,
+    cap_code: int,
     out: NDArray[np.float64],
+    band_weight: NDArray[np.float64],
 ) -> float:
     """Masked trilinear lookup of source row ``s`` at range ``r`` (m), bearing (deg) and depth bracket.
 
     Writes TL (dB) per band into ``out`` and returns the weight on water cells (0 when the
     receiver is beyond both bracketing radials' ends or the table radius, or all weight fell
-    on cap cells; ``out`` is then not written).
+    on cap cells; ``out`` is then not written). Within a water cell a band at the cap
+    (``cap_code``: no field in that band) gets no weight in that band; a band with no weight
+    left reads the cap. ``band_weight`` is scratch space of the bands' size.
     """
     n_range = log_r.size
     u = bearing_deg / (360.0 / n_bearing)
@@ -154,6 +158,7 @@ def _lookup(
     nf = out.size
     for b in range(nf):
         out[b] = 0.0
+        band_weight[b] = 0.0
     wsum = 0.0
     for cb in range(2):
         jb = ib if cb == 0 else ib1
@@ -171,12 +176,17 @@ def _lookup(
                 if w > 0.0:
                     wsum += w
                     for b in range(nf):
-                        out[b] += w * codes[cell, b]
+                        c = codes[cell, b]
+                        if c < cap_code:
+                            out[b] += w * c
+                            band_weight[b] += w
     if wsum <= MIN_WATER_WEIGHT:
         return 0.0
-    scale = quantum / wsum
     for b in range(nf):
-        out[b] *= scale
+        if band_weight[b] > MIN_WATER_WEIGHT:
+            out[b] *= quantum / band_weight[b]
+        else:
+            out[b] = cap_code * quantum
     return wsum
 
 
@@ -191,6 +201,7 @@ def _memo_fill(
     n_bearing: int,
     n_depth: int,
     quantum: float,
+    cap_code: int,
     s: int,
     r: float,
     dx: float,
@@ -199,6 +210,7 @@ def _memo_fill(
     iz1: int,
     wz: float,
     band_power: NDArray[np.float64],
+    band_weight: NDArray[np.float64],
     slot: int,
     memo_w: NDArray[np.float64],
     memo_tl: NDArray[np.float64],
@@ -212,7 +224,7 @@ def _memo_fill(
         bearing = math.degrees(math.atan2(dx, dy)) % 360.0
         w = _lookup(
             codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth,
-            s, r, bearing, iz, iz1, wz, quantum, geo,
+            s, r, bearing, iz, iz1, wz, quantum, cap_code, geo, band_weight,
         )  # fmt: skip
     memo_w[slot, 0] = w
     if w > 0.0:
@@ -239,6 +251,7 @@ def _pair_intensity(
     r_max: float,
     n_bearing: int,
     quantum: float,
+    cap_code: int,
     sx: float,
     sy: float,
     rx: float,
@@ -251,6 +264,7 @@ def _pair_intensity(
     floor: float,
     acc: NDArray[np.float64],
     tr: NDArray[np.float64],
+    band_weight: NDArray[np.float64],
     memo_s: NDArray[np.int64],
     memo_key: NDArray[np.float64],
     memo_w: NDArray[np.float64],
@@ -287,8 +301,8 @@ def _pair_intensity(
             slot, hit = _memo_slot(memo_s, memo_key, s, rx, ry, z)
             if not hit:
                 _memo_fill(
-                    codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth, quantum,
-                    s, r, dx, dy, iz, iz1, wz, band_power, slot, memo_w, memo_tl, memo_i,
+                    codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth, quantum, cap_code,
+                    s, r, dx, dy, iz, iz1, wz, band_power, band_weight, slot, memo_w, memo_tl, memo_i,
                 )  # fmt: skip
             if memo_w[slot, 0] > 0.0:
                 f = weight[k]
@@ -318,8 +332,8 @@ def _pair_intensity(
             slot, hit = _memo_slot(memo_s, memo_key, s, rx, ry, z)
             if not hit:
                 _memo_fill(
-                    codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth, quantum,
-                    s, r, dx, dy, iz, iz1, wz, band_power, slot, memo_w, memo_tl, memo_i,
+                    codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth, quantum, cap_code,
+                    s, r, dx, dy, iz, iz1, wz, band_power, band_weight, slot, memo_w, memo_tl, memo_i,
                 )  # fmt: skip
             w_geo = memo_w[slot, 0]
         w_tr = 0.0
@@ -328,7 +342,7 @@ def _pair_intensity(
                 bearing_ship = math.degrees(math.atan2(dxs, dys)) % 360.0
             w_tr = _lookup(
                 codes, water, radial_end, log_r, r_min, r_max, n_bearing, n_depth,
-                s, r_ship, bearing_ship, iz, iz1, wz, quantum, tr,
+                s, r_ship, bearing_ship, iz, iz1, wz, quantum, cap_code, tr, band_weight,
             )  # fmt: skip
         g, t = w_geo > 0.0, w_tr > 0.0
         f = weight[k] * ((1.0 - a) * t + a * g)
@@ -380,13 +394,15 @@ def _tl_block(
     nf = out.shape[1]
     acc = np.empty(nf)
     tr = np.empty(nf)
+    band_weight = np.empty(nf)
     none = np.zeros(nf)  # no band weights: the band-by-band path
+    cap_code = math.floor(cap / quantum + 0.5)
     memo_s, memo_key, memo_w, memo_tl, memo_i = _memo_arrays(nf)
     for i in range(first, stop):
         wsum, _ = _pair_intensity(
-            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum,
+            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum, cap_code,
             ship[i, 0], ship[i, 1], rcv[i, 0], rcv[i, 1], z[i], rows[at[i]], dist[at[i]], weight[at[i]], none,
-            math.inf, acc, tr, memo_s, memo_key, memo_w, memo_tl, memo_i,
+            math.inf, acc, tr, band_weight, memo_s, memo_key, memo_w, memo_tl, memo_i,
         )  # fmt: skip
         if wsum > MIN_WATER_WEIGHT:
             for b in range(nf):
@@ -459,6 +475,8 @@ def _power_block(
     nf = band_power.size
     acc = np.empty(nf)
     tr = np.empty(nf)
+    band_weight = np.empty(nf)
+    cap_code = math.floor(cap / quantum + 0.5)
     memo_s, memo_key, memo_w, memo_tl, memo_i = _memo_arrays(nf)
     floor = 10.0 ** (-cap / 10.0)  # the intensity of the cap: TL never exceeds it
     total_floor = 0.0
@@ -466,10 +484,10 @@ def _power_block(
         total_floor += band_power[b] * floor
     for i in range(first, stop):
         wsum, p = _pair_intensity(
-            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum,
+            codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum, cap_code,
             ship[i, 0], ship[i, 1], rcv[i, 0], rcv[i, 1], z[i], rows[at[i]], dist[at[i]], weight[at[i]],
             band_power,
-            floor, acc, tr, memo_s, memo_key, memo_w, memo_tl, memo_i,
+            floor, acc, tr, band_weight, memo_s, memo_key, memo_w, memo_tl, memo_i,
         )  # fmt: skip
         if wsum <= MIN_WATER_WEIGHT:
             out[i] = total_floor
@@ -521,18 +539,6 @@ def pair_power(
 # ------------------------------------------------------------------ decoding the table
 
 
-@nb.njit(cache=True, nogil=True)
-def max_finite_code(raw: NDArray[np.int16], fill: int, no_field: int) -> int:
-    """The largest code of ``raw`` that is neither ``fill`` (NaN) nor ``no_field`` (+inf); -32768 if none."""
-    best = -32768
-    flat = raw.reshape(-1)
-    for i in range(flat.size):
-        c = flat[i]
-        if c != fill and c != no_field and c > best:
-            best = c
-    return best
-
-
 @nb.njit(cache=True, parallel=True, nogil=True)
 def decode_codes(
     raw: NDArray[np.int16],
@@ -548,10 +554,12 @@ def decode_codes(
     """Stored codes ``raw`` ``[source, bearing, band, depth, range]`` -> the surrogate's ``codes``
     ``[source, bearing, depth, range, band]`` and ``water`` ``[source, bearing, depth, range]`` (flat).
 
-    As float32 TL (``code x quantum``): +inf (``no_field``) becomes the cap; NaN (``fill``, below
-    the seabed) takes the TL of the deepest valid depth above it at that (bearing, band, range), or
-    the cap when there is none; ranges beyond the radial's end get the cap. The result is stored
-    back as codes (``rint(TL / quantum)``); ``water`` is 1 where every band's TL is below the cap.
+    As float32 TL (``code x quantum``): +inf (``no_field``) and TL above the cap become the cap;
+    NaN (``fill``, below the seabed) takes the TL of the deepest valid depth above it at that
+    (bearing, band, range), or the cap when there is none; ranges beyond the radial's end get the
+    cap. The result is stored
+    back as codes (``rint(TL / quantum)``); ``water`` is 1 where any band's TL is below the cap (a
+    cell where the ship is heard in some bands; :func:`_lookup` leaves out the bands at the cap).
     """
     n_s, n_b, n_f, n_z, n_r = raw.shape
     cap32 = np.float32(cap)
@@ -561,7 +569,7 @@ def decode_codes(
             base = ((s * n_b + ib) * n_z) * n_r  # cell index of (s, ib, depth 0, range 0)
             for iz in range(n_z):
                 for ir in range(n_r):
-                    water[base + iz * n_r + ir] = 1.0
+                    water[base + iz * n_r + ir] = 0.0
             for f in range(n_f):
                 for ir in range(n_r):
                     beyond = ranges[ir] > end
@@ -579,7 +587,9 @@ def decode_codes(
                         if beyond:
                             v = cap32
                         cell = base + iz * n_r + ir
-                        if not v < cap:
-                            water[cell] = 0.0
+                        if v < cap:
+                            water[cell] = 1.0
+                        else:
+                            v = cap32  # a band no ship is heard in here
                         q = np.rint(v / quantum)
                         codes[cell, f] = np.int16(min(max(q, -32768.0), 32767.0))

@@ -7,7 +7,9 @@ worker on another machine. A radial whose model run raises is run once more;
 if it fails again its TL stays NaN, its status is ``failed`` and the error
 text goes into the result's message. Nothing is written to disk here: the
 pipeline's main process writes every part file, so no two processes ever write
-the same file.
+the same file. A task may carry bands already computed (``reused_codes``, e.g. the
+ray bands of an existing table when only a hybrid model's low bands change):
+those are copied and only the other bands are run.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mute_console.acoustics.bands import BandSet
 from mute_console.acoustics.propagation import band_transmission_loss, get_model
 from mute_console.acoustics.tl_table.geometry import Radial
 from mute_console.acoustics.tl_table.records import (
@@ -46,13 +49,19 @@ class SourceTask:
     content_hash: str
     settings: TLTableSettings
     radials: tuple[Radial, ...]
+    reused_codes: np.ndarray | None = None
+    """int16 codes ``[radial, band, depth, range]`` whose ``reused_bands`` are copied, not computed."""
+    reused_bands: tuple[int, ...] = ()
+    """Indices into the settings' bands taken from ``reused_codes``; the rest must be contiguous."""
 
 
 def compute_source(task: SourceTask) -> SourceResult:
     """Run the model on every radial of ``task``, retrying a failed radial once; model errors are recorded."""
     t0 = time.perf_counter()
     s = task.settings
-    bands = s.bands
+    all_bands = s.bands
+    compute = np.array([b for b in range(len(all_bands)) if b not in set(task.reused_bands)], dtype=int)
+    bands = BandSet(index=all_bands.index[compute])
     ranges = s.ranges_m()
     depths = np.asarray(s.depths_m, dtype=float)
     model = get_model(s.model, **s.model_options_dict)
@@ -62,6 +71,8 @@ def compute_source(task: SourceTask) -> SourceResult:
     for i, radial in enumerate(task.radials):
         if radial.env is None:
             status[i] = RADIAL_NO_WATER
+            continue
+        if compute.size == 0:
             continue
         for attempt in range(1, MAX_ATTEMPTS + 1):
             try:
@@ -91,10 +102,17 @@ def compute_source(task: SourceTask) -> SourceResult:
         source_status = SOURCE_RETRIED
     else:
         source_status = SOURCE_OK
+    codes = quantise_tl(tl, s.tl_quantum_db)
+    if task.reused_bands:
+        if task.reused_codes is None:
+            raise ValueError("a task with reused bands needs their codes")
+        full = np.array(task.reused_codes, dtype=np.int16, copy=True)
+        full[:, compute] = codes
+        codes = full
     return SourceResult(
         index=task.index,
         content_hash=task.content_hash,
-        tl=quantise_tl(tl, s.tl_quantum_db),
+        tl=codes,
         radial_status=status,
         status=source_status,
         message="; ".join(errors),

@@ -111,7 +111,7 @@ weights (n_ship, k), pair shape."""
 
 _KernelArgs = tuple[
     NDArray[np.int16], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
-    NDArray[np.float64], NDArray[np.float64], float, float, int, float, float,
+    NDArray[np.float64], NDArray[np.float64], float, float, int, float, float, int,
 ]  # fmt: skip
 """The table arrays and scalars the pair kernels take first (see ``surrogate_kernel``)."""
 
@@ -254,7 +254,7 @@ class GriddedSurrogate:
         return (
             self._codes2d, self._water, self.radial_end_m, self.source_xy, self._log_r, self.depths_m,
             float(self.ranges_m[0]), float(self.ranges_m[-1]), int(self.bearings_deg.size),
-            float(self._quantum), float(self.cap_db),
+            float(self._quantum), float(self.cap_db), int(self._cap_code),
         )  # fmt: skip
 
     def tl_db(

@@ -379,6 +379,7 @@ def _tl_block(
     n_bearing: int,
     quantum: float,
     cap: float,
+    cap_code: int,
     ship: NDArray[np.float64],
     rcv: NDArray[np.float64],
     z: NDArray[np.float64],
@@ -396,7 +397,6 @@ def _tl_block(
     tr = np.empty(nf)
     band_weight = np.empty(nf)
     none = np.zeros(nf)  # no band weights: the band-by-band path
-    cap_code = math.floor(cap / quantum + 0.5)
     memo_s, memo_key, memo_w, memo_tl, memo_i = _memo_arrays(nf)
     for i in range(first, stop):
         wsum, _ = _pair_intensity(
@@ -426,6 +426,7 @@ def pair_tl(
     n_bearing: int,
     quantum: float,
     cap: float,
+    cap_code: int,
     ship: NDArray[np.float64],
     rcv: NDArray[np.float64],
     z: NDArray[np.float64],
@@ -442,7 +443,8 @@ def pair_tl(
     for blk in nb.prange(n_blocks):
         _tl_block(
             codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum, cap,
-            ship, rcv, z, at, rows, dist, weight, out, blk * n // n_blocks, (blk + 1) * n // n_blocks,
+            cap_code, ship, rcv, z, at, rows, dist, weight, out,
+            blk * n // n_blocks, (blk + 1) * n // n_blocks,
         )  # fmt: skip
 
 
@@ -459,6 +461,7 @@ def _power_block(
     n_bearing: int,
     quantum: float,
     cap: float,
+    cap_code: int,
     ship: NDArray[np.float64],
     rcv: NDArray[np.float64],
     z: NDArray[np.float64],
@@ -476,7 +479,6 @@ def _power_block(
     acc = np.empty(nf)
     tr = np.empty(nf)
     band_weight = np.empty(nf)
-    cap_code = math.floor(cap / quantum + 0.5)
     memo_s, memo_key, memo_w, memo_tl, memo_i = _memo_arrays(nf)
     floor = 10.0 ** (-cap / 10.0)  # the intensity of the cap: TL never exceeds it
     total_floor = 0.0
@@ -514,6 +516,7 @@ def pair_power(
     n_bearing: int,
     quantum: float,
     cap: float,
+    cap_code: int,
     ship: NDArray[np.float64],
     rcv: NDArray[np.float64],
     z: NDArray[np.float64],
@@ -532,7 +535,7 @@ def pair_power(
         first, stop = blk * n // n_blocks, (blk + 1) * n // n_blocks
         _power_block(
             codes, water, radial_end, source_xy, log_r, depths, r_min, r_max, n_bearing, quantum, cap,
-            ship, rcv, z, at, rows, dist, weight, band_power, out, first, stop,
+            cap_code, ship, rcv, z, at, rows, dist, weight, band_power, out, first, stop,
         )  # fmt: skip
 
 

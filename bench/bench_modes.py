@@ -29,7 +29,12 @@ import numpy as np
 from _figures import Curve, radial_tl_figure  # bench/_figures.py (the script folder is on sys.path)
 from numpy.typing import NDArray
 
-from mute_console.acoustics.propagation import RadialEnvironment, band_transmission_loss, get_model
+from mute_console.acoustics.propagation import (
+    ModesBellhopModel,
+    RadialEnvironment,
+    band_transmission_loss,
+    get_model,
+)
 from mute_console.acoustics.tl_table.geometry import radials_for_source, source_positions
 from mute_console.acoustics.tl_table.settings import DEFAULT_TL_SETTINGS, bands_from_nominal
 from mute_console.data.environment import load_environment
@@ -73,13 +78,13 @@ def main() -> None:
     args = ap.parse_args()
     env = load_environment()
     settings = DEFAULT_TL_SETTINGS.with_changes(radius_km=args.radius_km)
-    opts = settings.model_options_dict
-    modes_opts = {k[len("modes_") :]: v for k, v in opts.items() if k.startswith("modes_")}
-    modes_opts["frequencies_per_band"] = args.frequencies
-    ray_opts = {k: v for k, v in opts.items() if k != "crossover_hz" and not k.startswith("modes_")}
+    table_model = get_model(
+        settings.model, **{**settings.model_options_dict, "modes_frequencies_per_band": args.frequencies}
+    )
+    assert isinstance(table_model, ModesBellhopModel)  # the shipped table's hybrid
     models = {
-        "adiabatic-modes": get_model("adiabatic-modes", **modes_opts),
-        "bellhop": get_model("bellhop-multiband", **ray_opts),
+        "adiabatic-modes": table_model.modes,
+        "bellhop": table_model.rays,
         "ram-pe": get_model("ram-pe", frequencies_per_band=args.frequencies),
     }
     sources = source_positions(env, settings)

@@ -30,7 +30,7 @@ import numpy as np
 from _report import save_report  # bench/_report.py (the script folder is on sys.path)
 
 from mute_console.acoustics.bands import power_sum_db
-from mute_console.acoustics.propagation import band_transmission_loss, get_model
+from mute_console.acoustics.propagation import ModesBellhopModel, band_transmission_loss, get_model
 from mute_console.acoustics.source_levels import M_PER_FT, Ship
 from mute_console.acoustics.source_levels import get_model as get_source_model
 from mute_console.acoustics.tl_table.geometry import SourcePosition, radials_for_source
@@ -65,7 +65,6 @@ ELASTIC: dict[str, Seabed] = {
 }
 """Elastic half-spaces of ``--elastic`` (module doc)."""
 OPTIONS = DEFAULT_TL_SETTINGS.model_options_dict
-RAY_OPTIONS = {k: v for k, v in OPTIONS.items() if k != "crossover_hz" and not k.startswith("modes_")}
 
 
 def main() -> None:
@@ -81,10 +80,9 @@ def main() -> None:
     ship = Ship(ship_class="other", speed_kn=12.7, length_m=684.97 * M_PER_FT)  # 684.97 ft
     bands = DEFAULT_TL_SETTINGS.bands
     sl = get_source_model("jomopans-echo").band_levels_db(ship, bands)
-    models = {
-        DEFAULT_TL_SETTINGS.model: get_model(DEFAULT_TL_SETTINGS.model, **OPTIONS),
-        "bellhop-multiband": get_model("bellhop-multiband", **RAY_OPTIONS),
-    }
+    table_model = get_model(DEFAULT_TL_SETTINGS.model, **OPTIONS)
+    assert isinstance(table_model, ModesBellhopModel)  # the shipped table's hybrid
+    models = {DEFAULT_TL_SETTINGS.model: table_model, "bellhop-multiband": table_model.rays}
     choices: dict[str, dict[str, object]] = {name: {"seabed": bed} for name, bed in SEABED_TYPES.items()}
     choices["salish-sea-regions"] = {"seabed_model": "salish-sea-regions"}
     if args.elastic:

@@ -54,6 +54,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mute_console.acoustics.propagation import ModesBellhopModel, MultiBandPropagationModel, get_model
+from mute_console.acoustics.propagation.hybrid import MODES_PREFIX
 from mute_console.acoustics.tl_table.geometry import (
     Radial,
     radial_cost,
@@ -290,7 +291,7 @@ def reusable_bands(settings: TLTableSettings, table: TLTable) -> tuple[int, ...]
         raise MuteError(f"reusing bands needs the hybrid model 'modes-bellhop', not {settings.model!r}")
     old = table.settings
     ray_options = tuple(
-        (k, v) for k, v in settings.model_options if k != "crossover_hz" and not k.startswith("modes_")
+        (k, v) for k, v in settings.model_options if k != "crossover_hz" and not k.startswith(MODES_PREFIX)
     )
     expected = settings.with_changes(model="bellhop-multiband", model_options=ray_options)
     if old != expected:
